@@ -1,0 +1,9 @@
+# Six procedural indoor rooms built and rendered headless with Farama's MiniWorld, standing in
+# for the study's AI2-THOR scenes (same names and about the same number of states).
+source: miniworld
+names: [bathroom_02, bathroom_03, bedroom_03, bedroom_04, living_room_03, living_room_08]
+miniworld:
+  seed: 0
+  image_size: [128, 128]     # rendered view, height x width (THOR: 300 x 400)
+  fov_deg: 60.0
+  cam_height: 1.5

@@ -1,0 +1,51 @@
+"""Reading ``params.yaml``, the generated, committed view of ``conf/``.
+
+Stage code reads its section of ``params.yaml`` through :func:`load_params` (never
+``@hydra.main``, which silently ignores ``dvc exp run -S``). A missing key is reported with
+the file and the dotted key that was expected.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PARAMS_FILE = Path("params.yaml")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing or invalid; the message names the key."""
+
+
+def load_params(path: str | os.PathLike = PARAMS_FILE) -> dict[str, Any]:
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"{path}: not found; generate it with `python -m pipeline.config`")
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def get(params: dict[str, Any], dotted: str, *, source: str = "params.yaml") -> Any:
+    """Return ``params[a][b]...`` for ``dotted = "a.b..."``, or raise naming the missing key."""
+    node: Any = params
+    walked = []
+    for part in dotted.split("."):
+        walked.append(part)
+        if not isinstance(node, dict) or part not in node:
+            raise ConfigError(f"{source}: missing key '{'.'.join(walked)}' (needed: '{dotted}')")
+        node = node[part]
+    return node
+
+
+def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:
+    """Check that ``value`` is one of ``valid``; the error lists the valid names."""
+    names = sorted(valid)
+    if value not in valid:
+        raise ConfigError(f"unknown {key} '{value}'; valid: {', '.join(names)}")
+    return value

@@ -1,0 +1,102 @@
+"""Scene sources, chosen in config (``scenes.source``): thor, miniworld, grid.
+
+Each source turns a scene name and its config section into a complete, validated
+:class:`~pipeline.scenes.contract.Scene`. Rendered sources (miniworld, grid) are passed through
+the configured encoder; ``thor`` dumps keep their own ResNet-50 features.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from pipeline.graph import all_pairs_distances
+from pipeline.params import ConfigError
+from pipeline.scenes.contract import Scene, read_scene
+
+
+def _encode(observation: np.ndarray, encoder_cfg: Mapping[str, Any], progress: bool) -> tuple[np.ndarray, dict]:
+    from pipeline.scenes.encoders import get_encoder
+
+    encoder = get_encoder(encoder_cfg["name"], **dict(encoder_cfg.get("options") or {}))
+    feats = encoder.encode(observation, batch_size=int(encoder_cfg.get("batch_size", 64)), progress=progress)
+    return feats, dict(encoder.attrs)
+
+
+def _finish(name, observation, location, rotation, graph, attrs, encoder_cfg, progress) -> Scene:
+    feats, enc_attrs = _encode(observation, encoder_cfg, progress)
+    merged = {**attrs, **{f"encoder_{k}" if k != "encoder" else k: v for k, v in enc_attrs.items()}}
+    merged.setdefault("encoder", encoder_cfg["name"])
+    return Scene(
+        observation=observation,
+        resnet_feature=feats,
+        location=location,
+        rotation=rotation,
+        graph=graph,
+        distance=all_pairs_distances(graph),
+        attrs=merged,
+        name=name,
+    )
+
+
+def build_thor(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
+    path = Path(cfg["thor"]["dir"]) / f"{name}.h5"
+    if not path.exists():
+        raise ConfigError(
+            f"scenes.source = thor: {path} not found. Put the AI2-THOR dump of '{name}' there "
+            "(see README, 'Using real AI2-THOR dumps'), or choose scenes=miniworld"
+        )
+    scene = read_scene(path, name=name)
+    attrs = dict(scene.attrs)
+    attrs.setdefault("source", "thor")
+    attrs.setdefault("encoder", "as_dumped")
+    return Scene(scene.observation, scene.resnet_feature, scene.location, scene.rotation, scene.graph,
+                 scene.distance, attrs, name)
+
+
+def build_grid(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
+    from pipeline.scenes.grid import enumerate_grid, grid_layout
+
+    grid = cfg["grid"]
+    specs = grid["specs"]
+    if name not in specs:
+        raise ConfigError(f"scenes.grid.specs has no scene '{name}'; valid: {', '.join(sorted(specs))}")
+    spec = specs[name]
+    seed = int(grid["seed"]) + sorted(specs).index(name)
+    free = grid_layout(int(spec["width"]), int(spec["height"]), float(spec.get("obstacle_fraction", 0.0)),
+                       np.random.default_rng(seed))
+    obs, loc, rot, graph = enumerate_grid(free, image_size=int(grid.get("image_size", 16)), seed=seed)
+    attrs = {"source": "grid", "seed": seed, "width": int(spec["width"]), "height": int(spec["height"])}
+    return _finish(name, obs, loc, rot, graph, attrs, encoder_cfg, progress)
+
+
+def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
+    from pipeline.scenes import miniworld_source as mw
+
+    if name not in mw.SCENE_SPECS:
+        raise ConfigError(f"scenes.source = miniworld has no scene '{name}'; valid: {', '.join(sorted(mw.SCENE_SPECS))}")
+    m = cfg["miniworld"]
+    rendered = mw.enumerate_scene(
+        mw.SCENE_SPECS[name],
+        seed=int(m["seed"]),
+        image_size=tuple(int(v) for v in m["image_size"]),
+        fov_deg=float(m["fov_deg"]),
+        cam_height=float(m["cam_height"]),
+        progress=progress,
+    )
+    attrs = {**dict(rendered.attrs), "source": "miniworld", "scene_name": name}
+    return _finish(name, rendered.observation, rendered.location, rendered.rotation, rendered.graph, attrs,
+                   encoder_cfg, progress)
+
+
+SOURCES: dict[str, Callable[..., Scene]] = {"thor": build_thor, "miniworld": build_miniworld, "grid": build_grid}
+
+
+def build_scene(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], *, progress: bool = False) -> Scene:
+    """Build scene ``name`` from the ``scenes`` config section (``source`` picks the builder)."""
+    source = scenes_cfg.get("source")
+    if source not in SOURCES:
+        raise ConfigError(f"unknown scenes.source '{source}'; valid: {', '.join(sorted(SOURCES))}")
+    return SOURCES[source](name, scenes_cfg, encoder_cfg, progress)

@@ -1,0 +1,94 @@
+"""Seeded target splits: unseen evaluation targets, their start states, and training targets.
+
+No training uses an evaluation target: BC samples and DRL episodes draw their targets from
+``train_targets`` only, which never intersects ``eval_targets``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from pipeline.graph import distances_to
+
+
+@dataclass(frozen=True)
+class Split:
+    scene: str
+    seed: int
+    train_targets: list[int]
+    eval_targets: list[int]
+    eval_starts: dict[str, list[int]]
+
+    def __post_init__(self) -> None:
+        overlap = set(self.train_targets) & set(self.eval_targets)
+        if overlap:
+            raise ValueError(f"split of {self.scene}: training and evaluation targets overlap: {sorted(overlap)}")
+        if set(self.eval_starts) != {str(t) for t in self.eval_targets}:
+            raise ValueError(f"split of {self.scene}: eval_starts keys must be the evaluation targets")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Split":
+        return cls(
+            scene=str(d["scene"]),
+            seed=int(d["seed"]),
+            train_targets=[int(t) for t in d["train_targets"]],
+            eval_targets=[int(t) for t in d["eval_targets"]],
+            eval_starts={str(k): [int(s) for s in v] for k, v in d["eval_starts"].items()},
+        )
+
+
+def make_split(
+    graph: np.ndarray,
+    *,
+    scene: str,
+    seed: int,
+    num_eval_targets: int = 5,
+    num_starts: int = 100,
+    num_train_targets: int | None = 20,
+) -> Split:
+    """Draw evaluation targets (each reachable from at least one other state), ``num_starts``
+    start states per evaluation target from which it is reachable (without replacement when
+    there are enough, else with), and training targets from the remaining states."""
+    n = graph.shape[0]
+    if num_eval_targets < 1 or num_starts < 1:
+        raise ValueError("splits.num_eval_targets and splits.num_starts must be at least 1")
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(n)
+    eval_targets: list[int] = []
+    starts: dict[str, list[int]] = {}
+    for cand in order:
+        if len(eval_targets) == num_eval_targets:
+            break
+        dist = distances_to(graph, [int(cand)])[0]
+        ok = np.flatnonzero(dist > 0)
+        if ok.size == 0:
+            continue
+        pick = rng.choice(ok, size=num_starts, replace=ok.size < num_starts)
+        eval_targets.append(int(cand))
+        starts[str(int(cand))] = sorted(int(s) for s in pick)
+    if len(eval_targets) < num_eval_targets:
+        raise ValueError(
+            f"scene {scene}: only {len(eval_targets)} states can serve as evaluation targets; "
+            f"splits.num_eval_targets = {num_eval_targets}"
+        )
+    rest = np.array([s for s in order if int(s) not in set(eval_targets)], dtype=np.int64)
+    if num_train_targets is None:
+        train = rest
+    else:
+        if not 1 <= num_train_targets <= rest.size:
+            raise ValueError(
+                f"scene {scene}: splits.num_train_targets = {num_train_targets}; expected 1..{rest.size} or null"
+            )
+        train = rest[:num_train_targets]
+    return Split(
+        scene=scene,
+        seed=int(seed),
+        train_targets=sorted(int(t) for t in train),
+        eval_targets=eval_targets,
+        eval_starts=starts,
+    )

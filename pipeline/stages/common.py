@@ -1,0 +1,34 @@
+"""What every stage shell shares: torch threads, logging of errors as one clear line."""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from typing import Callable
+
+
+def set_threads(n: int | None = None) -> None:
+    """Pin torch (and BLAS) to ``n`` threads; oversubscribing 2 cores was measured 15x slower."""
+    import torch
+
+    n = n or int(os.environ.get("PIPELINE_THREADS", min(2, os.cpu_count() or 1)))
+    torch.set_num_threads(n)
+
+
+def cli(fn: Callable[..., int | None]) -> Callable[..., int]:
+    """Turn a stage's ``main`` into a CLI entry: a contract or config error becomes one line
+    on stderr and exit status 2, instead of a traceback; other exceptions propagate."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs) -> int:
+        from pipeline.params import ConfigError
+        from pipeline.scenes.contract import SceneError
+
+        try:
+            return int(fn(*args, **kwargs) or 0)
+        except (ConfigError, SceneError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+
+    return wrapper

@@ -1,0 +1,77 @@
+"""Stage `experts@<name>`: shortest distances and optimal-action sets, checked against the dump.
+
+    python -m pipeline.stages.experts --scene bathroom_02
+        -> data/experts/bathroom_02.h5    datasets targets (T,), distance (T, N), optimal_actions (T, N)
+        -> data/experts/bathroom_02.json  validation report
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from pipeline.experts import ExpertTable, compute_experts, summarise
+from pipeline.io import atomic_path, write_json
+from pipeline.params import get, load_params
+from pipeline.scenes.contract import read_scene
+from pipeline.stages.common import cli
+
+
+def write_table(path: Path, table: ExpertTable, attrs: dict[str, Any]) -> None:
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as fh:
+            fh.create_dataset("targets", data=table.targets)
+            fh.create_dataset("distance", data=table.distance, compression="gzip")
+            fh.create_dataset("optimal_actions", data=table.optimal_actions, compression="gzip")
+            for k, v in attrs.items():
+                fh.attrs[k] = v
+
+
+def read_table(path: Path) -> ExpertTable:
+    """Read an expert table written by this stage."""
+    with h5py.File(path, "r") as fh:
+        return ExpertTable(targets=fh["targets"][()].astype(np.int64), distance=fh["distance"][()].astype(np.int32),
+                           optimal_actions=fh["optimal_actions"][()].astype(np.uint8))
+
+
+def run(scene_path: Path, split_path: Path, all_pairs_max_states: int, out: Path, report: Path) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    # The BFS check against the dump happens once, in compute_experts, not again on load.
+    scene = read_scene(scene_path, load_observation=False, check_distances=False)
+    split = json.loads(Path(split_path).read_text())
+    needed = np.array(sorted(set(split["train_targets"]) | set(split["eval_targets"])), dtype=np.int64)
+    table = compute_experts(scene, needed, all_pairs_max_states=all_pairs_max_states, source=str(scene_path))
+    missing = np.setdiff1d(needed, table.targets)
+    assert missing.size == 0, f"expert table lacks targets {missing[:5]}"
+    summary = {"scene": scene.name, **summarise(table),
+               "mode": "all_pairs" if scene.num_states <= all_pairs_max_states else "per_target",
+               "verified_against_dump": scene.distance is not None,
+               "seconds": round(time.perf_counter() - t0, 3)}
+    write_table(out, table, {"scene": scene.name, "mode": summary["mode"]})
+    write_json(report, summary)
+    return summary
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scene", required=True)
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    s = run(Path("data/scenes") / f"{args.scene}.h5", Path("data/splits") / f"{args.scene}.json",
+            int(get(params, "experts.all_pairs_max_states")),
+            Path("data/experts") / f"{args.scene}.h5", Path("data/experts") / f"{args.scene}.json")
+    print(f"experts {args.scene}: {s['num_targets']} targets x {s['num_states']} states ({s['mode']}), "
+          f"max distance {s['max_distance']}, {s['seconds']:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,57 @@
+"""Stage `scenes@<name>`: build one scene dump, data/scenes/<name>.h5, from the configured source.
+
+    python -m pipeline.stages.scenes --scene bathroom_02
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+from pipeline.params import get, load_params
+from pipeline.scenes.contract import write_scene
+from pipeline.scenes.sources import build_scene
+from pipeline.stages.common import cli, set_threads
+
+
+def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], out: Path, *,
+        progress: bool = False) -> dict[str, Any]:
+    """Build, validate and write scene ``name``; return a short summary. Nothing is written on error."""
+    names = list(scenes_cfg.get("names", []))
+    if name not in names:
+        from pipeline.params import ConfigError
+
+        raise ConfigError(f"scene '{name}' is not in scenes.names; valid: {', '.join(names)}")
+    t0 = time.perf_counter()
+    scene = build_scene(name, scenes_cfg, encoder_cfg, progress=progress)
+    attrs = dict(scene.attrs)
+    attrs["build_seconds"] = round(time.perf_counter() - t0, 3)
+    from pipeline.scenes.contract import Scene
+
+    scene = Scene(scene.observation, scene.resnet_feature, scene.location, scene.rotation, scene.graph,
+                  scene.distance, attrs, name)
+    write_scene(out, scene)
+    return {"scene": name, "num_states": scene.num_states, "feature_dim": scene.feature_dim,
+            "seconds": attrs["build_seconds"]}
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scene", required=True)
+    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--out-dir", type=Path, default=Path("data/scenes"))
+    args = parser.parse_args(argv)
+    set_threads()
+    params = load_params(args.params)
+    summary = run(args.scene, get(params, "scenes"), get(params, "encoder"), args.out_dir / f"{args.scene}.h5",
+                  progress=True)
+    print(f"scene {summary['scene']}: {summary['num_states']} states, D = {summary['feature_dim']}, "
+          f"{summary['seconds']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,53 @@
+"""Stage `splits@<name>`: seeded unseen evaluation targets, start states and training targets.
+
+    python -m pipeline.stages.splits --scene bathroom_02   # -> data/splits/bathroom_02.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import zlib
+from pathlib import Path
+from typing import Any, Mapping
+
+from pipeline.io import write_json
+from pipeline.params import get, load_params
+from pipeline.scenes.contract import read_scene
+from pipeline.splits import Split, make_split
+from pipeline.stages.common import cli
+
+
+def scene_seed(seed: int, name: str) -> int:
+    """A per-scene seed derived from the global one and the scene's name (stable across runs)."""
+    return int(seed) * 1_000_003 + zlib.crc32(name.encode()) % 1_000_003
+
+
+def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
+    scene = read_scene(scene_path, load_observation=False, check_distances=False)
+    split = make_split(
+        scene.graph,
+        scene=scene.name,
+        seed=scene_seed(int(cfg["seed"]), scene.name),
+        num_eval_targets=int(cfg["num_eval_targets"]),
+        num_starts=int(cfg["num_starts"]),
+        num_train_targets=None if cfg["num_train_targets"] is None else int(cfg["num_train_targets"]),
+    )
+    write_json(out, split.to_dict())
+    return split
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scene", required=True)
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    split = run(Path("data/scenes") / f"{args.scene}.h5", get(params, "splits"),
+                Path("data/splits") / f"{args.scene}.json")
+    print(f"split {args.scene}: {len(split.train_targets)} training targets, eval targets {split.eval_targets}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,96 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pipeline.experts import compute_experts, summarise
+from pipeline.graph import unpack_mask
+from pipeline.scenes.contract import SceneError
+from pipeline.scenes.grid import make_grid_scene
+from pipeline.splits import Split, make_split
+
+
+@pytest.fixture
+def scene():
+    return make_grid_scene(5, 4, obstacle_fraction=0.15, seed=4)
+
+
+def test_all_pairs_mode_matches_dump(scene):
+    table = compute_experts(scene)
+    assert np.array_equal(table.targets, np.arange(scene.num_states))
+    assert np.array_equal(table.distance, scene.distance.T)
+
+
+def test_per_target_mode_matches_all_pairs(scene):
+    targets = np.array([9, 3, 40])
+    small = compute_experts(scene, targets, all_pairs_max_states=10)
+    full = compute_experts(scene)
+    assert small.targets.tolist() == [3, 9, 40]
+    for t in small.targets:
+        assert np.array_equal(small.mask(t), full.mask(t))
+        assert np.array_equal(small.distance[small.row(t)], full.distance[full.row(t)])
+    with pytest.raises(KeyError):
+        small.mask(0)
+    with pytest.raises(ValueError, match="all_pairs_max_states"):
+        compute_experts(scene, None, all_pairs_max_states=10)
+
+
+def test_following_the_expert_reaches_the_target(scene):
+    table = compute_experts(scene)
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # any choice among tied optimal actions takes exactly the shortest distance
+        g, s0 = (int(v) for v in rng.integers(scene.num_states, size=2))
+        s, steps = s0, 0
+        while s != g:
+            s = scene.graph[s, rng.choice(np.flatnonzero(table.mask(g)[s]))]
+            steps += 1
+        assert steps == scene.distance[s0, g]
+    # Exactly the shortest distance: follow from fixed starts and compare.
+    for g in (0, 17):
+        for s0 in range(0, scene.num_states, 7):
+            s, steps = s0, 0
+            while s != g:
+                s = scene.graph[s, np.flatnonzero(table.mask(g)[s])[0]]
+                steps += 1
+            assert steps == scene.distance[s0, g]
+
+
+def test_mismatch_with_dump_refused(scene):
+    d = scene.distance.copy()
+    d[1, 2] = 99
+    with pytest.raises(SceneError, match=r"f.h5: key 'shortest_path_distance': index \[1, 2\]"):
+        compute_experts(dataclasses.replace(scene, distance=d), source="f.h5")
+
+
+def test_summary_numbers(scene):
+    s = summarise(compute_experts(scene))
+    assert s["num_states"] == scene.num_states and s["reachable_fraction"] == 1.0
+    assert s["max_distance"] == scene.distance.max()
+    assert 1.0 <= s["mean_optimal_actions"] <= 4.0
+
+
+def test_split_is_seeded_disjoint_and_reachable(scene):
+    a = make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=100, num_train_targets=10)
+    b = make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=100, num_train_targets=10)
+    assert a == b
+    assert not set(a.train_targets) & set(a.eval_targets)
+    assert len(a.eval_targets) == 5 and len(a.train_targets) == 10
+    for t in a.eval_targets:
+        starts = a.eval_starts[str(t)]
+        assert len(starts) == 100
+        assert all(scene.distance[s, t] > 0 for s in starts)
+    assert Split.from_dict(a.to_dict()) == a
+    c = make_split(scene.graph, scene="g", seed=6, num_eval_targets=5, num_starts=100, num_train_targets=10)
+    assert c.eval_targets != a.eval_targets
+
+
+def test_split_all_remaining_targets(scene):
+    s = make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=None)
+    assert len(s.train_targets) == scene.num_states - 3
+
+
+def test_split_bad_counts(scene):
+    with pytest.raises(ValueError, match="num_train_targets"):
+        make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=10_000)
+    with pytest.raises(ValueError, match="overlap"):
+        Split("g", 0, [1, 2], [2], {"2": [0]})
