@@ -1,0 +1,38 @@
+# Two commands for a new user (see README.md):
+#   make repro   set everything up, then regenerate every result with `dvc repro`
+#   make test    set everything up, then run the test suite
+# Both install exactly the versions in requirements.lock into .venv; nothing else is needed.
+
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup system-deps repro test bench params clean-venv
+
+setup: $(STAMP) system-deps
+
+$(STAMP): requirements.lock pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -e .
+	touch $(STAMP)
+
+# Mesa's EGL lets MiniWorld render without a screen (PYGLET_HEADLESS=true).
+system-deps:
+	@bash scripts/system-deps.sh
+
+params: setup
+	$(PY) -m pipeline.config
+
+repro: setup
+	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(VENV)/bin/dvc repro
+
+test: setup
+	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q
+
+bench: setup
+	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) benchmarks/run_all.py
+
+clean-venv:
+	rm -rf $(VENV)

@@ -1,0 +1,36 @@
+"""Stage `scene_look@<name>`: reports/scenes/<name>/, a top-down map and a strip of views.
+
+    python -m pipeline.stages.scene_look --scene bathroom_02
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pipeline.io import atomic_path
+from pipeline.scenes.contract import read_scene
+from pipeline.stages.common import cli
+
+
+def run(scene_path: Path, out_dir: Path) -> list[Path]:
+    from pipeline.scenes.look import render_scene_look
+
+    scene = read_scene(scene_path, check_distances=False)
+    with atomic_path(out_dir, directory=True) as tmp:
+        render_scene_look(scene, None, tmp)
+    return sorted(out_dir.iterdir())
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scene", required=True)
+    args = parser.parse_args(argv)
+    files = run(Path("data/scenes") / f"{args.scene}.h5", Path("reports/scenes") / args.scene)
+    print(f"scene look {args.scene}: {', '.join(p.name for p in files)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

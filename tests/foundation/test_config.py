@@ -1,0 +1,49 @@
+"""conf/ is the single source of truth: params.yaml is current, every option composes."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pipeline.config import CONF_DIR, ROOT, compose, dump, is_stale
+from pipeline.params import ConfigError, choose, get, load_params
+
+
+def test_committed_params_yaml_is_current():
+    assert not is_stale(ROOT / "params.yaml"), "params.yaml is stale: run `python -m pipeline.config`"
+
+
+def test_stale_params_yaml_is_detected(tmp_path):
+    params = compose()
+    params["splits"]["seed"] += 1
+    path = tmp_path / "params.yaml"
+    path.write_text(dump(params))
+    assert is_stale(path)
+
+
+def _options():
+    for group in sorted(p for p in CONF_DIR.iterdir() if p.is_dir()):
+        for option in sorted(group.glob("*.yaml")):
+            yield f"{group.name}={option.stem}"
+
+
+@pytest.mark.parametrize("override", list(_options()))
+def test_every_option_composes(override):
+    params = compose([override])
+    assert params["scenes"]["names"], override
+    yaml.safe_load(dump(params))  # round-trips through YAML
+
+
+def test_smoke_profile_shrinks():
+    default, smoke = compose(), compose(["profile=smoke"])
+    assert smoke["scenes"]["source"] == "grid"
+    assert smoke["splits"]["num_starts"] < default["splits"]["num_starts"]
+
+
+def test_param_errors_name_the_key(tmp_path):
+    with pytest.raises(ConfigError, match="missing key 'splits.seedx'"):
+        get({"splits": {"seed": 1}}, "splits.seedx")
+    with pytest.raises(ConfigError, match="valid: a, b"):
+        choose("c", ["b", "a"], key="thing")
+    with pytest.raises(ConfigError, match="not found"):
+        load_params(tmp_path / "params.yaml")

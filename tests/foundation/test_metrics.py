@@ -1,0 +1,68 @@
+"""Table 1's normalisation against hand-computed values."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.metrics import bootstrap_ci, per_target, scene_stats, spl, summary, table1
+
+
+def _records(schedule, seed, scene, per_target_steps, trials=2):
+    rows = []
+    for t, steps in enumerate(per_target_steps):
+        for k in range(trials):
+            rows.append(dict(schedule=schedule, seed=seed, scene=scene, target=t, start=k, steps=steps,
+                             success=steps < 100, shortest=min(steps, 4)))
+    return rows
+
+
+def test_scene_stats_hand_computed():
+    df = pd.DataFrame(_records("drl1", 0, "a", [10, 20, 30]))
+    s = scene_stats(df).iloc[0]
+    assert (s["max"], s["min"], s["mean"]) == (30, 10, 20)
+    assert s["std"] == pytest.approx(np.sqrt(200 / 3))
+
+
+def test_table1_normalisation_hand_computed():
+    # scene a: DRL1 targets (10, 20, 30) ; IL (5, 40, 45)  -> max 150, min 50, mean 150
+    # scene b: DRL1 (100, 100, 100), IL (50, 50, 50)       -> max 50, min 50, mean 50; std 0/0 -> nan
+    rows = (_records("drl1", 0, "a", [10, 20, 30]) + _records("il1", 0, "a", [5, 40, 45])
+            + _records("drl1", 0, "b", [100, 100, 100], trials=1) + _records("il1", 0, "b", [50, 50, 50], trials=1))
+    t = table1(pd.DataFrame(rows), "drl1", n_boot=20)
+    assert t.loc["drl1", "mean"] == pytest.approx(100.0)
+    assert t.loc["il1", "max"] == pytest.approx((150 + 50) / 2)
+    assert t.loc["il1", "min"] == pytest.approx((50 + 50) / 2)
+    assert t.loc["il1", "mean"] == pytest.approx((150 + 50) / 2)
+    # one seed: the interval collapses onto the point
+    assert t.loc["il1", "mean_lo"] == pytest.approx(t.loc["il1", "mean"])
+
+
+def test_table1_seeds_give_an_interval():
+    rows = []
+    for seed, scale in enumerate([1.0, 2.0, 3.0]):
+        rows += _records("drl1", seed, "a", [10, 20, 30])
+        rows += _records("il2", seed, "a", [10 * scale, 20 * scale, 30 * scale])
+    t = table1(pd.DataFrame(rows), "drl1", n_boot=200)
+    assert t.loc["il2", "mean"] == pytest.approx(200.0)
+    assert t.loc["il2", "mean_lo"] < 200.0 < t.loc["il2", "mean_hi"]
+    with pytest.raises(ValueError, match="baseline"):
+        table1(pd.DataFrame(rows), "nope", n_boot=2)
+
+
+def test_failed_pair_and_spl():
+    df = pd.DataFrame([
+        dict(schedule="s", seed=0, scene="a", target=0, start=0, steps=10000, success=False, shortest=3),
+        dict(schedule="s", seed=0, scene="a", target=0, start=1, steps=10000, success=False, shortest=3),
+        dict(schedule="s", seed=0, scene="a", target=0, start=2, steps=6, success=True, shortest=3),
+        dict(schedule="s", seed=0, scene="a", target=1, start=0, steps=3, success=True, shortest=3),
+    ])
+    pt = per_target(df)
+    assert pt.pair_failed.tolist() == [True, False]
+    assert spl(df).tolist() == [0.0, 0.0, 0.5, 1.0]
+    assert summary(df).loc["s", ("failed_pairs", "mean")] == 1
+
+
+def test_bootstrap_ci():
+    m, lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
+    assert m == 2.5 and 1.0 <= lo < m < hi <= 4.0
+    assert bootstrap_ci([5.0]) == (5.0, 5.0, 5.0)
