@@ -48,22 +48,29 @@ def distances_to(graph: np.ndarray, targets: np.ndarray | list[int]) -> np.ndarr
     ptr, pred = reverse_csr(graph)
     deg = np.diff(ptr)
     dist = np.full(t * n, UNREACHABLE, dtype=np.int32)
+    # Scratch for de-duplicating a level without sorting: of several writes to one slot the
+    # last wins, so exactly one copy of each candidate finds its own position there.
+    stamp = np.zeros(t * n, dtype=np.int64)
     # The frontier holds flat indices t * n + state.
     frontier = np.arange(t, dtype=np.int64) * n + targets
     dist[frontier] = 0
     level = 0
     while frontier.size:
         level += 1
-        row, state = np.divmod(frontier, n)
+        state = frontier % n
+        base = frontier - state
         counts = deg[state]
         total = int(counts.sum())
         if total == 0:
             break
         # Gather every predecessor of every frontier state in one go.
-        starts = np.repeat(ptr[state] - np.cumsum(counts) + counts, counts) + np.arange(total)
-        cand = np.repeat(row * n, counts) + pred[starts]
+        offsets = np.cumsum(counts) - counts
+        starts = np.repeat(ptr[state] - offsets, counts) + np.arange(total)
+        cand = np.repeat(base, counts) + pred[starts]
         cand = cand[dist[cand] == UNREACHABLE]
-        cand = np.unique(cand)
+        pos = np.arange(cand.size)
+        stamp[cand] = pos
+        cand = cand[stamp[cand] == pos]
         dist[cand] = level
         frontier = cand
     return dist.reshape(t, n)

@@ -55,49 +55,59 @@ def _connected(free: np.ndarray) -> bool:
     return bool(seen.sum() == free.sum())
 
 
-def enumerate_grid(free: np.ndarray, *, image_size: int = 16, seed: int = 0) -> tuple[np.ndarray, ...]:
-    """Enumerate ``free`` cells x 4 headings into (observation, location, rotation, graph).
+def grid_graph(free: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """States of ``free`` cells x 4 headings, vectorised: (cells (N, 2) row/col, location, rotation, graph).
 
-    Row ``r`` of ``free`` lies at y = r * 0.5 m, column ``c`` at x = c * 0.5 m.
+    State ``4 * i + k`` is free cell ``i`` (row-major order) facing heading ``90 * k``. Row ``r``
+    lies at y = r * 0.5 m, column ``c`` at x = c * 0.5 m.
     """
-    cells = [tuple(rc) for rc in np.argwhere(free)]
-    index = {}
-    states = []
-    for r, c in cells:
-        for h in (0, 90, 180, 270):
-            index[(r, c, h)] = len(states)
-            states.append((r, c, h))
-    n = len(states)
-    graph = np.full((n, 4), -1, dtype=np.int64)
-    location = np.zeros((n, 2), dtype=np.float32)
-    rotation = np.zeros(n, dtype=np.int64)
+    height, width = free.shape
+    cell_id = np.full(free.shape, -1, dtype=np.int64)
+    rc = np.argwhere(free)
+    cell_id[rc[:, 0], rc[:, 1]] = np.arange(len(rc))
+    n = 4 * len(rc)
+    k = np.tile(np.arange(4), len(rc))
+    r = np.repeat(rc[:, 0], 4)
+    c = np.repeat(rc[:, 1], 4)
+    dx = np.array([0, 1, 0, -1])[k]
+    dy = np.array([1, 0, -1, 0])[k]
+
+    def neighbour(sign: int) -> np.ndarray:
+        rr, cc = r + sign * dy, c + sign * dx
+        inside = (rr >= 0) & (rr < height) & (cc >= 0) & (cc < width)
+        cid = np.where(inside, cell_id[np.clip(rr, 0, height - 1), np.clip(cc, 0, width - 1)], -1)
+        return np.where(cid >= 0, 4 * cid + k, -1)
+
+    idx = np.arange(n)
+    graph = np.stack([neighbour(+1), idx - k + (k + 1) % 4, idx - k + (k - 1) % 4, neighbour(-1)], axis=1)
+    location = np.stack([c * CELL, r * CELL], axis=1).astype(np.float32)
+    rotation = (90 * k).astype(np.int64)
+    return np.stack([r, c], axis=1), location, rotation, graph.astype(np.int64)
+
+
+def enumerate_grid(free: np.ndarray, *, image_size: int = 16, seed: int = 0) -> tuple[np.ndarray, ...]:
+    """Enumerate ``free`` cells x 4 headings into (observation, location, rotation, graph)."""
+    cells, location, rotation, graph = grid_graph(free)
+    n = len(graph)
     rng = np.random.default_rng(seed)
     wall_colour = rng.integers(0, 256, size=(free.shape[0] + 2, free.shape[1] + 2, 4, 3))
     observation = np.zeros((n, image_size, image_size, 3), dtype=np.uint8)
-    for s, (r, c, h) in enumerate(states):
+    for s in range(n):
+        r, c = (int(v) for v in cells[s])
+        h = int(rotation[s])
         dx, dy = HEADING_VECTORS[h]
-        location[s] = (c * CELL, r * CELL)
-        rotation[s] = h
-        fwd, back = (r + dy, c + dx), (r - dy, c - dx)
-        if (*fwd, h) in index:
-            graph[s, 0] = index[(*fwd, h)]
-        graph[s, 1] = index[(r, c, (h + 90) % 360)]
-        graph[s, 2] = index[(r, c, (h - 90) % 360)]
-        if (*back, h) in index:
-            graph[s, 3] = index[(*back, h)]
-        # The view: how far the agent sees ahead and the colour of what stops the view.
-        depth = 0
-        rr, cc = r, c
-        while (rr + dy, cc + dx, h) in index:
-            rr, cc = rr + dy, cc + dx
+        # The view: how far the agent sees ahead, and the colour of what stops the view.
+        depth, t = 0, s
+        while graph[t, 0] >= 0:
+            t = graph[t, 0]
             depth += 1
-        colour = wall_colour[rr + dy + 1, cc + dx + 1, h // 90]
-        img = np.zeros((image_size, image_size, 3), dtype=np.float64)
+        rr, cc = r + depth * dy, c + depth * dx
+        img = np.empty((image_size, image_size, 3), dtype=np.uint8)
         horizon = max(1, image_size // (2 + depth))
-        img[:] = colour
+        img[:] = wall_colour[rr + dy + 1, cc + dx + 1, h // 90]
         img[: image_size // 2 - horizon // 2] = (200, 200, 230)  # ceiling
         img[image_size // 2 + horizon // 2 :] = (90 + 10 * (r % 4), 70, 50 + 10 * (c % 4))  # floor
-        observation[s] = np.clip(img, 0, 255).astype(np.uint8)
+        observation[s] = img
     return observation, location, rotation, graph
 
 
