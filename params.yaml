@@ -12,9 +12,9 @@ scenes:
   miniworld:
     seed: 0
     image_size:
-    - 128
-    - 128
-    fov_deg: 60.0
+    - 224
+    - 224
+    fov_deg: 90.0
     cam_height: 1.5
 encoder:
   name: efficientnet_lite0
@@ -27,3 +27,6 @@ splits:
   num_eval_targets: 5
   num_starts: 100
   num_train_targets: 20
+evaluation:
+  seed: 0
+  max_steps: 10000

@@ -4,6 +4,6 @@ source: miniworld
 names: [bathroom_02, bathroom_03, bedroom_03, bedroom_04, living_room_03, living_room_08]
 miniworld:
   seed: 0
-  image_size: [128, 128]     # rendered view, height x width (THOR: 300 x 400)
-  fov_deg: 60.0
+  image_size: [224, 224]     # rendered view, height x width: the encoder's input (THOR: 300 x 400)
+  fov_deg: 90.0              # horizontal field of view (AI2-THOR's default)
   cam_height: 1.5

@@ -15,6 +15,7 @@ import numpy as np
 from pipeline.graph import all_pairs_distances
 from pipeline.params import ConfigError
 from pipeline.scenes.contract import Scene, read_scene
+from pipeline.seeding import derive_seed
 
 
 def _encode(observation: np.ndarray, encoder_cfg: Mapping[str, Any], progress: bool) -> tuple[np.ndarray, dict]:
@@ -27,8 +28,7 @@ def _encode(observation: np.ndarray, encoder_cfg: Mapping[str, Any], progress: b
 
 def _finish(name, observation, location, rotation, graph, attrs, encoder_cfg, progress) -> Scene:
     feats, enc_attrs = _encode(observation, encoder_cfg, progress)
-    merged = {**attrs, **{f"encoder_{k}" if k != "encoder" else k: v for k, v in enc_attrs.items()}}
-    merged.setdefault("encoder", encoder_cfg["name"])
+    merged = {**attrs, **enc_attrs}
     return Scene(
         observation=observation,
         resnet_feature=feats,
@@ -64,7 +64,7 @@ def build_grid(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
     if name not in specs:
         raise ConfigError(f"scenes.grid.specs has no scene '{name}'; valid: {', '.join(sorted(specs))}")
     spec = specs[name]
-    seed = int(grid["seed"]) + sorted(specs).index(name)
+    seed = derive_seed(int(grid["seed"]), name) % 2**32
     free = grid_layout(int(spec["width"]), int(spec["height"]), float(spec.get("obstacle_fraction", 0.0)),
                        np.random.default_rng(seed))
     obs, loc, rot, graph = enumerate_grid(free, image_size=int(grid.get("image_size", 16)), seed=seed)
@@ -80,13 +80,14 @@ def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str,
     m = cfg["miniworld"]
     rendered = mw.enumerate_scene(
         mw.SCENE_SPECS[name],
-        seed=int(m["seed"]),
+        name=name,
+        seed=derive_seed(int(m["seed"]), name),
         image_size=tuple(int(v) for v in m["image_size"]),
         fov_deg=float(m["fov_deg"]),
         cam_height=float(m["cam_height"]),
         progress=progress,
     )
-    attrs = {**dict(rendered.attrs), "source": "miniworld", "scene_name": name}
+    attrs = {**dict(rendered.attrs), "source": "miniworld"}
     return _finish(name, rendered.observation, rendered.location, rendered.rotation, rendered.graph, attrs,
                    encoder_cfg, progress)
 

@@ -6,20 +6,15 @@
 from __future__ import annotations
 
 import argparse
-import zlib
 from pathlib import Path
 from typing import Any, Mapping
 
 from pipeline.io import write_json
 from pipeline.params import get, load_params
 from pipeline.scenes.contract import read_scene
+from pipeline.seeding import derive_seed
 from pipeline.splits import Split, make_split
 from pipeline.stages.common import cli
-
-
-def scene_seed(seed: int, name: str) -> int:
-    """A per-scene seed derived from the global one and the scene's name (stable across runs)."""
-    return int(seed) * 1_000_003 + zlib.crc32(name.encode()) % 1_000_003
 
 
 def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
@@ -27,7 +22,7 @@ def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
     split = make_split(
         scene.graph,
         scene=scene.name,
-        seed=scene_seed(int(cfg["seed"]), scene.name),
+        seed=derive_seed(int(cfg["seed"]), scene.name),
         num_eval_targets=int(cfg["num_eval_targets"]),
         num_starts=int(cfg["num_starts"]),
         num_train_targets=None if cfg["num_train_targets"] is None else int(cfg["num_train_targets"]),

@@ -21,10 +21,21 @@ def test_stale_params_yaml_is_detected(tmp_path):
     assert is_stale(path)
 
 
+def _selectable_groups():
+    """Groups chosen by name in conf/config.yaml's defaults (``group: option``)."""
+    defaults = yaml.safe_load((CONF_DIR / "config.yaml").read_text())["defaults"]
+    for entry in defaults:
+        if isinstance(entry, dict):
+            (key,) = entry
+            key = key.replace("optional ", "")
+            if "@" not in key and (CONF_DIR / key).is_dir():
+                yield key
+
+
 def _options():
-    for group in sorted(p for p in CONF_DIR.iterdir() if p.is_dir()):
-        for option in sorted(group.glob("*.yaml")):
-            yield f"{group.name}={option.stem}"
+    for group in sorted(set(_selectable_groups())):
+        for option in sorted((CONF_DIR / group).glob("*.yaml")):
+            yield f"{group}={option.stem}"
 
 
 @pytest.mark.parametrize("override", list(_options()))

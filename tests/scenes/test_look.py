@@ -1,0 +1,65 @@
+"""The scene look report writes a map and a view strip, for MiniWorld and layout-less dumps."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from pipeline.graph import all_pairs_distances
+from pipeline.scenes import miniworld_source as ms
+from pipeline.scenes.contract import Scene, read_scene, write_scene
+from pipeline.scenes.look import pick_views, render_scene_look
+
+torch.set_num_threads(1)
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _corridor_scene() -> Scene:
+    """A THOR-like dump without layout: 3 cells in a row (x = 0, 0.5, 1.0), 4 headings each."""
+    n_cells = 3
+    loc = np.repeat(np.array([[0.5 * i, 0.0] for i in range(n_cells)], np.float32), 4, axis=0)
+    rot = np.tile(np.array([0, 90, 180, 270]), n_cells)
+    g = np.full((4 * n_cells, 4), -1, np.int64)
+    for c in range(n_cells):
+        for h in range(4):
+            s = 4 * c + h
+            g[s, 1], g[s, 2] = 4 * c + (h - 1) % 4, 4 * c + (h + 1) % 4
+            if h == 0 and c + 1 < n_cells:
+                g[s, 0], g[4 * (c + 1), 3] = 4 * (c + 1), s
+            if h == 2 and c > 0:
+                g[s, 0], g[4 * (c - 1) + 2, 3] = 4 * (c - 1) + 2, s
+    rng = np.random.default_rng(0)
+    obs = rng.integers(0, 256, size=(4 * n_cells, 12, 16, 3), dtype=np.uint8)
+    return Scene(obs, rng.normal(size=(4 * n_cells, 1, 4)).astype(np.float32), loc, rot, g,
+                 all_pairs_distances(g), {"source": "test"}, "corridor")
+
+
+def _is_png(path) -> bool:
+    return path.exists() and path.read_bytes()[:8] == PNG
+
+
+def test_look_from_a_layoutless_dump(tmp_path):
+    scene = _corridor_scene()
+    write_scene(tmp_path / "corridor.h5", scene)
+    back = read_scene(tmp_path / "corridor.h5")
+    paths = render_scene_look(back, None, tmp_path / "look", num_views=4)
+    assert _is_png(paths["map"]) and _is_png(paths["views"])
+    assert paths["map"].name == "corridor_map.png"
+    assert not [p for p in (tmp_path / "look").iterdir() if p.name.endswith(".tmp")]
+
+
+def test_look_from_a_miniworld_dump_uses_the_stored_layout(tmp_path):
+    r = ms.enumerate_scene(ms.TINY_SPEC, seed=0, image_size=(32, 32), name="tiny")
+    from pipeline.scenes.encoders import get_encoder
+
+    enc = get_encoder("random_cnn", dim=4)
+    scene = Scene(r.observation, enc.encode(r.observation), r.location, r.rotation, r.graph,
+                  all_pairs_distances(r.graph), {**r.attrs, **enc.attrs}, "tiny")
+    write_scene(tmp_path / "tiny.h5", scene)
+    back = read_scene(tmp_path / "tiny.h5")
+    paths = render_scene_look(back, None, tmp_path / "look")
+    assert _is_png(paths["map"]) and _is_png(paths["views"])
+    views = pick_views(back, 8)
+    assert len(set(views.tolist())) == 8
+    assert len({tuple(back.location[s]) for s in views}) >= 6  # spread over cells

@@ -1,0 +1,160 @@
+"""MiniWorld scenes: enumeration of a tiny room into the contract, graph laws, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline.graph import all_pairs_distances
+from pipeline.scenes import miniworld_source as ms
+from pipeline.scenes.contract import Scene, validate_scene
+
+torch.set_num_threads(1)
+
+SIZE = (48, 48)
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return ms.enumerate_scene(ms.TINY_SPEC, seed=3, image_size=SIZE, fov_deg=90.0, cam_height=1.5, name="tiny")
+
+
+def test_state_count_is_free_cells_times_four(tiny):
+    cells = tiny.layout.free_cells
+    # 4 x 3 room, one 1-cell crate -> 11 free cells
+    assert len(cells) == 11
+    assert tiny.num_states == 44 == ms.TINY_SPEC.expected_states
+    assert tiny.observation.shape == (44, *SIZE, 3) and tiny.observation.dtype == np.uint8
+    assert tiny.location.dtype == np.float32 and tiny.rotation.dtype == np.int64
+    # every location is a cell centre on the 0.5 m grid; every cell has all 4 headings
+    assert np.allclose((tiny.location - 0.25) / 0.5, np.round((tiny.location - 0.25) / 0.5))
+    for k in range(11):
+        assert sorted(tiny.rotation[4 * k : 4 * k + 4].tolist()) == [0, 90, 180, 270]
+        assert (tiny.location[4 * k : 4 * k + 4] == tiny.location[4 * k]).all()
+
+
+def test_crate_cell_is_not_free(tiny):
+    (obj,) = tiny.layout.objects
+    x0, y0, w, d = obj.cells
+    crate = {(x0 + i, y0 + j) for i in range(w) for j in range(d)}
+    free = {tuple(c) for c in tiny.layout.free_cells.tolist()}
+    assert not (crate & free)
+    assert len(free | crate) == 12
+
+
+def test_views_are_distinct(tiny):
+    flat = tiny.observation.reshape(tiny.num_states, -1).astype(np.int16)
+    diff = np.abs(flat[:, None, :] - flat[None, :, :]).sum(-1)
+    off = ~np.eye(tiny.num_states, dtype=bool)
+    assert (diff[off] > 0).all()
+
+
+def test_graph_laws(tiny):
+    g, loc, rot = tiny.graph, tiny.location, tiny.rotation
+    n = len(g)
+    ids = np.arange(n)
+    # turns always succeed; four rights and four lefts are the identity; right then left too
+    assert (g[:, 1] >= 0).all() and (g[:, 2] >= 0).all()
+    r4 = ids.copy()
+    for _ in range(4):
+        r4 = g[r4, 1]
+    assert (r4 == ids).all()
+    assert (g[g[:, 1], 2] == ids).all() and (g[g[:, 2], 1] == ids).all()
+    # right turns clockwise: heading - 90; left: heading + 90
+    assert ((rot[g[:, 1]] - rot) % 360 == 270).all()
+    assert ((rot[g[:, 2]] - rot) % 360 == 90).all()
+    for s in range(n):
+        h = math.radians(rot[s])
+        step = np.array([math.cos(h), math.sin(h)]) * 0.5
+        f, b = g[s, 0], g[s, 3]
+        if f >= 0:
+            assert rot[f] == rot[s]
+            assert np.allclose(loc[f] - loc[s], step, atol=1e-6)
+            assert g[f, 3] == s  # forward then backward returns
+        if b >= 0:
+            assert np.allclose(loc[b] - loc[s], -step, atol=1e-6)
+            assert g[b, 0] == s
+    # walls block: a state at the west wall facing west cannot move forward
+    west = np.flatnonzero((np.isclose(loc[:, 0], 0.25)) & (rot == 180))
+    assert len(west) and (g[west, 0] == -1).all()
+
+
+def test_fits_the_contract(tiny):
+    from pipeline.scenes.encoders import get_encoder
+
+    enc = get_encoder("random_cnn", dim=8)
+    scene = Scene(tiny.observation, enc.encode(tiny.observation), tiny.location, tiny.rotation, tiny.graph,
+                  all_pairs_distances(tiny.graph), {**tiny.attrs, **enc.attrs}, "tiny")
+    validate_scene(scene)
+    assert (scene.distance >= 0).all()  # one connected component
+    assert tiny.attrs["source"] == "miniworld" and tiny.attrs["seed"] == 3
+    assert "not the THOR scene" in tiny.attrs["note"]
+    for v in tiny.attrs.values():
+        assert isinstance(v, (str, int, float))
+
+
+def test_deterministic_per_seed(tiny):
+    again = ms.enumerate_scene(ms.TINY_SPEC, seed=3, image_size=SIZE, fov_deg=90.0, cam_height=1.5, name="tiny")
+    assert np.array_equal(again.observation, tiny.observation)
+    assert np.array_equal(again.graph, tiny.graph)
+    assert again.attrs["layout_json"] == tiny.attrs["layout_json"]
+
+
+def test_layout_depends_on_seed_and_default_sizes():
+    a = ms.build_layout(ms.SCENE_SPECS["bedroom_04"], np.random.default_rng(0))
+    b = ms.build_layout(ms.SCENE_SPECS["bedroom_04"], np.random.default_rng(1))
+    assert [o.cells for o in a.objects] != [o.cells for o in b.objects]
+    sizes = {}
+    for name, spec in ms.SCENE_SPECS.items():
+        lay = ms.build_layout(spec, np.random.default_rng(0))
+        sizes[name] = 4 * len(ms.free_cells_geometric(lay))
+        assert sizes[name] == spec.expected_states
+    assert sizes["bathroom_02"] == 180 and sizes["bedroom_04"] == 408 and sizes["living_room_08"] == 468
+    assert all(150 <= v <= 700 for v in sizes.values())
+
+
+def test_layout_json_round_trip(tiny):
+    lay = ms.Layout.from_json(tiny.attrs["layout_json"])
+    assert np.array_equal(lay.free_cells, tiny.layout.free_cells)
+    assert np.allclose(lay.wall_segments, tiny.layout.wall_segments, atol=1e-4)
+
+
+def test_right_is_right_in_the_image():
+    """An object on the agent's right (heading - 90 side) shows in the image's right half."""
+    r = ms.enumerate_scene(ms.TINY_SPEC, seed=3, image_size=(64, 64), fov_deg=90.0, cam_height=1.0)
+    (obj,) = r.layout.objects
+    x0, y0, w, d = obj.cells
+    centre = np.array([(x0 + w / 2) * 0.5, (y0 + d / 2) * 0.5])
+    checked = 0
+    for s in range(r.num_states):
+        v = centre - r.location[s]
+        dist = np.linalg.norm(v)
+        rel = (math.degrees(math.atan2(v[1], v[0])) - r.rotation[s] + 180) % 360 - 180  # + = left
+        if dist < 0.6 or not (15 <= abs(rel) <= 35):
+            continue
+        img = r.observation[s].astype(int)
+        red = (img[..., 0] > 120) & (img[..., 1] < 90) & (img[..., 2] < 90)
+        assert red.sum() > 10, f"state {s}: crate not visible"
+        col = np.nonzero(red)[1].mean()
+        assert (col > 32) == (rel < 0), f"state {s}: crate at bearing {rel:.0f} deg seen at column {col:.0f}"
+        checked += 1
+    assert checked >= 1
+
+
+def test_get_spec_unknown_name():
+    with pytest.raises(ValueError, match="bathroom_02"):
+        ms.get_spec("kitchen_99")
+
+
+def test_every_spec_texture_exists():
+    import importlib.util
+    import os
+
+    root = os.path.join(os.path.dirname(importlib.util.find_spec("miniworld").origin), "textures")
+    for spec in [*ms.SCENE_SPECS.values(), ms.TINY_SPEC]:
+        for room in spec.rooms:
+            for tex in (room.wall_tex, room.floor_tex, room.ceil_tex):
+                assert os.path.exists(os.path.join(root, f"{tex}_1.png")), tex
