@@ -19,3 +19,7 @@ splits:
   # Training targets per scene, drawn from the states that are not evaluation targets;
   # null means every such state.
   num_train_targets: 20
+
+evaluation:
+  seed: 0
+  max_steps: 10000           # a trial that has not reached the target by then is a failure (the study)
