@@ -1,0 +1,12 @@
+# Tiny training for CI's smoke run: every schedule, one seed, seconds per stage.
+defaults:
+  - default
+  - _self_
+seeds: [0]
+frames_per_unit: 2000
+hidden: 64
+progress: false
+checkpoint_every_s: 5.0
+env: {max_episode_steps: 200}
+drl: {num_envs_per_scene: 16}
+bc: {batch_size: 128}

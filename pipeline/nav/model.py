@@ -1,0 +1,169 @@
+"""Zhu et al.'s deep siamese actor-critic, with the exact first-layer shortcut.
+
+Architecture (ICRA 2017; Kim's IL model is the same network, policy head only)::
+
+    history f_a f_b f_c f_d (4 x D) --FC 4D->512, ReLU--+
+                                                        +-- concat 1024 --FC 1024->512, ReLU--+
+    target  f_g f_g f_g f_g (4 x D) --same FC, ReLU-----+                                     |
+                                         scene head s: FC 512->512, ReLU -> policy 512->4, value 512->1
+
+Every weight and bias is initialised uniform in +-1/sqrt(fan_in), as in the original code.
+
+The shortcut (DESIGN.md, "Where the time goes"): the siamese layer is linear in features that
+never change, ``W [f_a; f_b; f_c; f_d] = sum_k W_k f_k``. :meth:`SiameseActorCritic.tables`
+computes ``P[s, k] = W_k f_s`` for every state and slot once (one (N, D) x (D, 4*512) matmul),
+and the tiled target's pre-activation ``sum_k P[g, k]``. A frame is then a gather-and-add of 4
+rows; autograd's backward of the gather sums the gradient per (state, slot), so the gradient of
+W costs one more (N x D x 2048) matmul per update, whatever the batch. The target half of the
+fusion layer depends only on the target, so it is tabulated per state as well.
+
+:meth:`reference` is the plain per-frame forward (concatenate features, multiply); tests check
+that both agree to ~1e-5.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import torch
+from torch import nn
+
+NUM_ACTIONS = 4
+HISTORY = 4
+
+
+def _uniform_linear(fan_in: int, fan_out: int) -> nn.Linear:
+    layer = nn.Linear(fan_in, fan_out)
+    bound = 1.0 / math.sqrt(fan_in)
+    nn.init.uniform_(layer.weight, -bound, bound)
+    nn.init.uniform_(layer.bias, -bound, bound)
+    return layer
+
+
+class SceneHead(nn.Module):
+    """One scene's layers: FC 512->512 ReLU, then policy logits (4) and value (1)."""
+
+    def __init__(self, hidden: int) -> None:
+        super().__init__()
+        self.fc = _uniform_linear(hidden, hidden)
+        self.policy = _uniform_linear(hidden, NUM_ACTIONS)
+        self.value = _uniform_linear(hidden, 1)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = torch.relu(self.fc(x))
+        return self.policy(h), self.value(h).squeeze(-1)
+
+
+@dataclass
+class Tables:
+    """Per-state tables of one update: ``p`` (N*4, H) rows ``s*4+k`` = W_k f_s; ``target`` (N, H)
+    = the target half of the fusion layer's pre-activation for target state s (bias included)."""
+
+    p: torch.Tensor
+    target: torch.Tensor
+
+    def detach(self) -> "Tables":
+        return Tables(self.p.detach(), self.target.detach())
+
+
+class SiameseActorCritic(nn.Module):
+    """The network. ``scene_names`` fixes the order of the per-scene heads."""
+
+    def __init__(self, feature_dim: int, scene_names: Sequence[str], hidden: int = 512,
+                 generator: torch.Generator | None = None) -> None:
+        super().__init__()
+        self.feature_dim = int(feature_dim)
+        self.hidden = int(hidden)
+        self.scene_names = list(scene_names)
+        if generator is not None:
+            # Initialise under a private global-RNG fork so that the caller's generator decides it.
+            seed = int(torch.randint(0, 2**62, (1,), generator=generator))
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(seed)
+                self._build()
+        else:
+            self._build()
+
+    def _build(self) -> None:
+        d, h = self.feature_dim, self.hidden
+        self.siamese = _uniform_linear(HISTORY * d, h)
+        self.fusion = _uniform_linear(2 * h, h)
+        self.heads = nn.ModuleList(SceneHead(h) for _ in self.scene_names)
+
+    # -- the shortcut ---------------------------------------------------------------------------
+    def tables(self, features: torch.Tensor) -> Tables:
+        """P for every state of ``features`` (N, D) and the fusion layer's target table."""
+        n, d, h = features.shape[0], self.feature_dim, self.hidden
+        w = self.siamese.weight.view(h, HISTORY, d).transpose(0, 1).reshape(HISTORY * h, d)  # rows k*h+j
+        p = features @ w.t()  # (N, 4h), column k*h + j = (W_k f_s)_j
+        p4 = p.view(n, HISTORY, h)
+        tgt = torch.relu(p4.sum(1) + self.siamese.bias)  # tiled target: sum_k W_k f_g
+        w_t = self.fusion.weight[:, h:]
+        target = tgt @ w_t.t() + self.fusion.bias
+        return Tables(p=p.view(n * HISTORY, h), target=target)
+
+    def trunk(self, tables: Tables, history: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Fusion-layer output (B, H) for histories (B, 4) and targets (B,) of state indices."""
+        h = self.hidden
+        slots = torch.arange(HISTORY, device=history.device)
+        idx = history * HISTORY + slots
+        x = torch.nn.functional.embedding_bag(idx, tables.p, mode="sum")
+        x = torch.relu(x + self.siamese.bias)
+        z = x @ self.fusion.weight[:, :h].t() + tables.target.index_select(0, target)
+        return torch.relu(z)
+
+    def trunk_sparse(self, features: torch.Tensor, history: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Same as :meth:`trunk`, computing W_k f_s only for the (state, slot) pairs and targets
+        that occur in this batch: for minibatches smaller than the state count (BC)."""
+        d, h = self.feature_dim, self.hidden
+        w = self.siamese.weight.view(h, HISTORY, d)
+        x = self.siamese.bias
+        for k in range(HISTORY):
+            u, inv = torch.unique(history[:, k], return_inverse=True)
+            x = x + (features.index_select(0, u) @ w[:, k, :].t()).index_select(0, inv)
+        x = torch.relu(x)
+        u, inv = torch.unique(target, return_inverse=True)
+        g = torch.relu(features.index_select(0, u) @ w.sum(1).t() + self.siamese.bias)
+        gt = (g @ self.fusion.weight[:, h:].t()).index_select(0, inv)
+        return torch.relu(x @ self.fusion.weight[:, :h].t() + gt + self.fusion.bias)
+
+    def heads_forward(self, z: torch.Tensor, groups: Sequence[tuple[int, slice]]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Apply scene heads to contiguous row groups ``(scene index, slice)`` covering ``z``."""
+        logits, values = [], []
+        for scene, sl in groups:
+            lg, v = self.heads[scene](z[sl])
+            logits.append(lg)
+            values.append(v)
+        return torch.cat(logits), torch.cat(values)
+
+    # -- the plain forward ----------------------------------------------------------------------
+    def reference(self, features: torch.Tensor, history: torch.Tensor, target: torch.Tensor,
+                  scene: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-frame forward as in the original code: concatenate 4 features, multiply."""
+        b = history.shape[0]
+        xs = features[history].reshape(b, -1)
+        xg = features[target].repeat(1, HISTORY)
+        hs = torch.relu(self.siamese(xs))
+        hg = torch.relu(self.siamese(xg))
+        z = torch.relu(self.fusion(torch.cat([hs, hg], dim=1)))
+        logits = torch.empty(b, NUM_ACTIONS, dtype=z.dtype)
+        values = torch.empty(b, dtype=z.dtype)
+        for s in torch.unique(scene).tolist():
+            m = scene == s
+            lg, v = self.heads[s](z[m])
+            logits[m] = lg
+            values[m] = v
+        return logits, values
+
+
+def contiguous_groups(scene: torch.Tensor) -> list[tuple[int, slice]]:
+    """``[(scene, slice)]`` for a scene-index vector sorted into contiguous runs."""
+    s = scene.tolist()
+    groups, start = [], 0
+    for i in range(1, len(s) + 1):
+        if i == len(s) or s[i] != s[start]:
+            groups.append((s[start], slice(start, i)))
+            start = i
+    return groups

@@ -1,0 +1,153 @@
+"""Training schedules: ordered phases, each an algorithm and a budget; and the train config.
+
+A schedule (``params.yaml`` key ``schedules.<name>``)::
+
+    phases:
+      - {algorithm: il, budget: {units: 1}}      # 'bc' and 'il' are the same algorithm
+      - {algorithm: drl, budget: {frames: 200000}}
+    scenes: [bathroom_02, ...]                    # optional; default: every scene of scenes.names
+
+A budget is exactly one of ``frames`` (DRL: environment steps; BC: training samples),
+``units`` (``train.frames_per_unit`` frames each) or ``seconds`` (wall time; not
+deterministic). Everything is checked, with the valid options named, before training starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+from pipeline.nav.a2c import A2CConfig, RMSPropConfig
+from pipeline.nav.bc import BCConfig
+from pipeline.nav.env import EnvConfig
+from pipeline.params import ConfigError
+
+ALGORITHMS = {"drl": "drl", "a2c": "drl", "bc": "bc", "il": "bc"}
+BUDGET_KINDS = ("frames", "units", "seconds")
+
+
+@dataclass(frozen=True)
+class Phase:
+    algorithm: str  # 'drl' or 'bc'
+    frames: int | None  # budget in frames, or None when budgeted in seconds
+    seconds: float | None
+
+    def describe(self) -> str:
+        return f"{self.algorithm} {self.frames} frames" if self.frames is not None else f"{self.algorithm} {self.seconds} s"
+
+
+@dataclass(frozen=True)
+class Schedule:
+    name: str
+    phases: tuple[Phase, ...]
+    scenes: tuple[str, ...]
+
+
+def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Sequence[str],
+                   built_scenes: Sequence[str] | None = None) -> Schedule:
+    """Validate ``schedules.<name>``; ``built_scenes``, when given, are the scenes with dumps."""
+    where = f"schedules.{name}"
+    if not isinstance(cfg, Mapping):
+        raise ConfigError(f"{where}: expected a mapping with 'phases', got {type(cfg).__name__}")
+    unknown = set(cfg) - {"phases", "scenes"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{sorted(unknown)[0]}'; valid: phases, scenes")
+    phases_cfg = cfg.get("phases")
+    if not isinstance(phases_cfg, Sequence) or isinstance(phases_cfg, str) or not phases_cfg:
+        raise ConfigError(f"{where}.phases: expected a non-empty list of {{algorithm, budget}}")
+    phases = []
+    for i, ph in enumerate(phases_cfg):
+        at = f"{where}.phases[{i}]"
+        if not isinstance(ph, Mapping):
+            raise ConfigError(f"{at}: expected a mapping {{algorithm, budget}}, got {ph!r}")
+        extra = set(ph) - {"algorithm", "budget"}
+        if extra:
+            raise ConfigError(f"{at}: unknown key '{sorted(extra)[0]}'; valid: algorithm, budget")
+        algo = ph.get("algorithm")
+        if algo not in ALGORITHMS:
+            raise ConfigError(f"{at}.algorithm: unknown algorithm {algo!r}; valid: {', '.join(sorted(ALGORITHMS))}")
+        budget = ph.get("budget")
+        if not isinstance(budget, Mapping) or not budget:
+            raise ConfigError(f"{at}: a phase needs a budget, one of: {', '.join(BUDGET_KINDS)} "
+                              f"(e.g. budget: {{units: 1}})")
+        kinds = [k for k in budget if k in BUDGET_KINDS]
+        bad = [k for k in budget if k not in BUDGET_KINDS]
+        if bad or len(kinds) != 1:
+            raise ConfigError(f"{at}.budget: expected exactly one of {', '.join(BUDGET_KINDS)}; got {dict(budget)}")
+        kind = kinds[0]
+        value = budget[kind]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"{at}.budget.{kind}: must be a positive number, got {value!r}")
+        if kind == "seconds":
+            phases.append(Phase(ALGORITHMS[algo], None, float(value)))
+        else:
+            frames = int(round(value * frames_per_unit)) if kind == "units" else int(value)
+            if frames <= 0:
+                raise ConfigError(f"{at}.budget.{kind}: {value} is less than one frame")
+            phases.append(Phase(ALGORITHMS[algo], frames, None))
+    scenes = cfg.get("scenes") or list(all_scenes)
+    if isinstance(scenes, str):
+        scenes = [scenes]
+    valid = list(built_scenes) if built_scenes is not None else list(all_scenes)
+    for s in scenes:
+        if s not in valid:
+            raise ConfigError(f"{where}.scenes: scene '{s}' is not built; valid: {', '.join(sorted(valid)) or 'none'}")
+    if not scenes:
+        raise ConfigError(f"{where}: no scenes to train on (scenes.names is empty)")
+    return Schedule(name, tuple(phases), tuple(scenes))
+
+
+# -- the train config ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TrainConfig:
+    frames_per_unit: int = 60_000
+    """frames in one budget unit (DRL env steps / BC samples); chosen so that the study fits ~30 min"""
+    hidden: int = 512
+    """width of every hidden layer (Zhu: 512)"""
+    checkpoint_every_s: float = 60.0
+    """write the resume checkpoint at least this often (at an update boundary)"""
+    checkpoint_every_updates: int = 0
+    """also every this many updates (0: off); used by tests"""
+    log_every_updates: int = 5
+    """one log record (averaged) per this many updates"""
+    progress: bool = True
+    """tqdm progress bars with frames/s"""
+    env: EnvConfig = EnvConfig()
+    drl: A2CConfig = A2CConfig()
+    bc: BCConfig = BCConfig()
+
+
+def _build(cls: type, data: Mapping[str, Any] | None, where: str) -> Any:
+    data = dict(data or {})
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = set(data) - set(fields)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{sorted(unknown)[0]}'; valid: {', '.join(sorted(fields))}")
+    kw = {}
+    for name, value in data.items():
+        default = fields[name].default
+        if dataclasses.is_dataclass(default):
+            kw[name] = _build(type(default), value, f"{where}.{name}")
+        elif isinstance(default, tuple):
+            kw[name] = tuple(value)
+        elif isinstance(default, bool):
+            kw[name] = bool(value)
+        elif isinstance(default, int) and not isinstance(default, bool):
+            kw[name] = int(value)
+        elif isinstance(default, float):
+            kw[name] = float(value)
+        else:
+            kw[name] = value
+    return cls(**kw)
+
+
+def train_config(data: Mapping[str, Any] | None, where: str = "train") -> TrainConfig:
+    """Build :class:`TrainConfig` from ``params['train']`` (keys not listed keep their defaults;
+    ``seeds``, ``schedule_names`` and ``datasets_seed`` belong to the stages and are ignored here)."""
+    data = {k: v for k, v in dict(data or {}).items() if k not in ("seeds", "schedule_names", "datasets_seed")}
+    return _build(TrainConfig, data, where)
+
+
+__all__ = ["ALGORITHMS", "BUDGET_KINDS", "Phase", "Schedule", "parse_schedule", "TrainConfig", "train_config",
+           "RMSPropConfig", "A2CConfig", "BCConfig", "EnvConfig"]

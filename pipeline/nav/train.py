@@ -1,0 +1,199 @@
+"""Run a schedule: phases in order on one network, with periodic atomic checkpoints and resume.
+
+The network carries over from phase to phase (a DRL phase after IL starts from the IL weights;
+the value head, unused by BC, keeps its initial weights until DRL trains it). Each phase gets a
+fresh optimizer (and a DRL phase a fresh set of agents), as in the studies, where IL and DRL are
+separate programs.
+
+Determinism: one ``torch.Generator`` (init, starts, actions) and one ``numpy.random.Generator``
+(BC epoch order), both seeded from ``seed``. A checkpoint, written at an update boundary,
+holds everything the next update reads: weights, optimizer, both generators, agents, BC epoch
+plan, counters and the log so far; resuming from it gives the same weights as never stopping.
+The checkpoint records a hash of the configuration and is ignored if it does not match.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import torch
+
+from pipeline.io import atomic_path
+from pipeline.nav.a2c import A2C, linear_lr
+from pipeline.nav.bc import BC
+from pipeline.nav.datasets import BCDataset
+from pipeline.nav.env import SceneSet
+from pipeline.nav.model import SiameseActorCritic
+from pipeline.nav.schedule import Schedule, TrainConfig
+
+
+class Interrupted(RuntimeError):
+    """Raised by the test hook ``interrupt_after_updates`` to simulate a kill."""
+
+
+@dataclass
+class RunResult:
+    model: SiameseActorCritic
+    phases: list[dict[str, Any]]
+    history: list[dict[str, Any]]
+    resumed: bool = False
+
+
+def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet) -> str:
+    blob = json.dumps({"schedule": dataclasses.asdict(schedule), "cfg": dataclasses.asdict(cfg), "seed": seed,
+                       "scenes": scenes.names, "n": scenes.num_states, "d": scenes.feature_dim,
+                       "features": float(scenes.features.double().sum())}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _save(path: Path, obj: dict[str, Any]) -> None:
+    with atomic_path(path) as tmp:
+        torch.save(obj, tmp)
+
+
+def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
+    rec: dict[str, Any] = {}
+    for k in ("loss", "policy_loss", "value_loss", "entropy", "accuracy", "lr", "grad_norm"):
+        vals = [b[k] for b in buf if k in b]
+        if vals:
+            rec[k] = float(np.mean(vals))
+    if algorithm == "drl":
+        lengths = [x for b in buf for x in b["episodes"]["length"]]
+        returns = [x for b in buf for x in b["episodes"]["return"]]
+        rec["episodes"] = len(lengths)
+        if lengths:
+            rec["episode_length"] = float(np.mean(lengths))
+            rec["episode_return"] = float(np.mean(returns))
+            rec["success"] = float(np.mean([x for b in buf for x in b["episodes"]["reached"]]))
+    return rec
+
+
+def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDataset], cfg: TrainConfig, seed: int, *,
+                 resume_path: str | os.PathLike | None = None, interrupt_after_updates: int | None = None,
+                 on_record: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
+    """Train ``schedule`` from seed ``seed``; resume from ``resume_path`` if it holds a matching
+    checkpoint, and keep it up to date. Returns the model, per-phase records and the log."""
+    from tqdm import tqdm
+
+    gen = torch.Generator().manual_seed(int(seed))
+    rng = np.random.default_rng(int(seed))
+    model = SiameseActorCritic(scenes.feature_dim, scenes.names, cfg.hidden, generator=gen)
+    chash = config_hash(schedule, cfg, seed, scenes)
+    resume_path = Path(resume_path) if resume_path is not None else None
+    ck: dict[str, Any] | None = None
+    if resume_path is not None and resume_path.exists():
+        loaded = torch.load(resume_path, weights_only=False)
+        if loaded.get("config_hash") == chash:
+            ck = loaded
+        else:
+            print(f"note: {resume_path} belongs to another configuration; starting afresh")
+    resumed = ck is not None
+    history: list[dict[str, Any]] = ck["history"] if ck else []
+    phase_records: list[dict[str, Any]] = ck["phases"] if ck else []
+    start_phase = ck["phase_index"] if ck else 0
+    global_frames = ck["global_frames"] if ck else 0
+    total_updates = 0
+    if ck:
+        model.load_state_dict(ck["model"])
+
+    for pi in range(start_phase, len(schedule.phases)):
+        phase = schedule.phases[pi]
+        if ck is not None and ck["phase_index"] == pi:
+            gen.set_state(ck["torch_generator"])
+            rng.bit_generator.state = ck["numpy_generator"]
+        if phase.algorithm == "drl":
+            trainer: A2C | BC = A2C(model, scenes, cfg.drl, cfg.env, gen)
+            lr0, anneal = cfg.drl.lr, cfg.drl.anneal_lr
+        else:
+            trainer = BC(model, scenes, bc_data, cfg.bc, rng)
+            lr0, anneal = cfg.bc.lr, cfg.bc.anneal_lr
+        frames = updates = 0
+        seconds_before = 0.0
+        buf: list[dict[str, Any]] = []
+        if ck is not None and ck["phase_index"] == pi and ck.get("phase_state"):
+            # Mid-phase: the agents' resets above drew from the generator; restore it again.
+            ps = ck["phase_state"]
+            trainer.load_state_dict(ps["trainer"])
+            frames, updates, seconds_before, buf = ps["frames"], ps["updates"], ps["seconds"], ps["buffer"]
+            gen.set_state(ck["torch_generator"])
+            rng.bit_generator.state = ck["numpy_generator"]
+        ck = None
+        t0 = time.perf_counter()
+        last_ck = t0
+        bar = tqdm(total=phase.frames, initial=frames, unit="frame", unit_scale=True, dynamic_ncols=True,
+                   desc=f"{schedule.name} s{seed} {pi + 1}/{len(schedule.phases)} {phase.algorithm}",
+                   disable=not cfg.progress)
+
+        def elapsed() -> float:
+            return seconds_before + time.perf_counter() - t0
+
+        def done() -> bool:
+            return frames >= phase.frames if phase.frames is not None else elapsed() >= phase.seconds
+
+        def snapshot(phase_state: dict[str, Any] | None, next_phase: int) -> dict[str, Any]:
+            return {"config_hash": chash, "phase_index": next_phase, "phase_state": phase_state,
+                    "model": model.state_dict(), "torch_generator": gen.get_state(),
+                    "numpy_generator": rng.bit_generator.state, "history": history, "phases": phase_records,
+                    "global_frames": global_frames}
+
+        while not done():
+            if anneal:
+                lr = (linear_lr(lr0, frames, phase.frames) if phase.frames is not None
+                      else linear_lr(lr0, elapsed(), phase.seconds))
+            else:
+                lr = lr0
+            stats = trainer.update(lr)
+            frames += stats["frames"]
+            global_frames += stats["frames"]
+            updates += 1
+            total_updates += 1
+            bar.update(stats["frames"])
+            buf.append(stats)
+            if len(buf) >= cfg.log_every_updates or done():
+                rec = {"frames": global_frames, "phase": pi, "algorithm": phase.algorithm, "updates": updates,
+                       "seconds": round(elapsed(), 3), **_aggregate(buf, phase.algorithm)}
+                history.append(rec)
+                buf = []
+                bar.set_postfix({k: f"{rec[k]:.3g}" for k in ("loss", "episode_length", "accuracy") if k in rec})
+                if on_record:
+                    on_record(rec)
+            now = time.perf_counter()
+            due = (cfg.checkpoint_every_updates and updates % cfg.checkpoint_every_updates == 0) or \
+                (now - last_ck >= cfg.checkpoint_every_s)
+            if resume_path is not None and due and not done():
+                _save(resume_path, snapshot({"trainer": trainer.state_dict(), "frames": frames, "updates": updates,
+                                             "seconds": elapsed(), "buffer": buf}, pi))
+                last_ck = time.perf_counter()
+            if interrupt_after_updates is not None and total_updates >= interrupt_after_updates:
+                bar.close()
+                raise Interrupted(f"interrupted after {total_updates} updates")
+        bar.close()
+        phase_records.append({"phase": pi, "algorithm": phase.algorithm, "budget_frames": phase.frames,
+                              "budget_seconds": phase.seconds, "frames": frames, "updates": updates,
+                              "wall_seconds": round(elapsed(), 3), "end_frames": global_frames,
+                              "resumed": resumed})
+        if resume_path is not None:
+            _save(resume_path, snapshot(None, pi + 1))
+    return RunResult(model=model, phases=phase_records, history=history, resumed=resumed)
+
+
+def save_model(path: str | os.PathLike, model: SiameseActorCritic, meta: dict[str, Any] | None = None) -> None:
+    """The trained network as ``model.pt``: weights plus what rebuilding it needs."""
+    _save(Path(path), {"state_dict": model.state_dict(), "feature_dim": model.feature_dim, "hidden": model.hidden,
+                       "scene_names": model.scene_names, "meta": meta or {}})
+
+
+def load_model(path: str | os.PathLike) -> SiameseActorCritic:
+    """Rebuild a network saved by :func:`save_model` (for the evaluate stage)."""
+    ck = torch.load(Path(path), weights_only=False)
+    model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
+    model.load_state_dict(ck["state_dict"])
+    return model

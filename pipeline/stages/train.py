@@ -1,0 +1,125 @@
+"""Stage `train@<schedule>-<seed>`: run one schedule from one seed on every built scene.
+
+    python -m pipeline.stages.train --schedule il1_drl1 --seed 0
+        -> models/il1_drl1/seed0/model.pt      the network (pipeline.nav.train.load_model)
+        -> models/il1_drl1/seed0/phases.json   per phase: algorithm, budget, frames, updates, wall seconds
+        -> models/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames
+        -> models/il1_drl1/seed0/curves.png    episode length, return and loss over frames
+
+Reads ``scenes.names``, ``train`` and ``schedules.<schedule>``; everything is validated before
+any data is loaded or any training starts. A killed run resumes from
+``models/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
+which is removed when the stage finishes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from pipeline.io import atomic_path, write_json
+from pipeline.nav.curves import plot_curves
+from pipeline.nav.datasets import read_bc_dataset
+from pipeline.nav.env import NavScene, SceneSet
+from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
+from pipeline.nav.train import RunResult, run_schedule, save_model
+from pipeline.params import ConfigError, get, load_params
+from pipeline.stages.common import cli, set_threads
+
+
+def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, experts_dir: Path) -> SceneSet:
+    """Scenes with their training targets (from the split) and distances (from the experts)."""
+    from pipeline.scenes.contract import read_scene
+    from pipeline.stages.experts import read_table
+
+    out = []
+    for name in names:
+        scene = read_scene(scenes_dir / f"{name}.h5", load_observation=False, check_distances=False)
+        split = json.loads((splits_dir / f"{name}.json").read_text())
+        table = read_table(experts_dir / f"{name}.h5")
+        row = {int(g): i for i, g in enumerate(table.targets)}
+        train = np.asarray(split["train_targets"], np.int64)
+        missing = [int(g) for g in train if int(g) not in row]
+        if missing:
+            raise ConfigError(f"{experts_dir / (name + '.h5')}: lacks training targets {missing[:5]}; rerun experts")
+        out.append(NavScene.from_scene(scene, train, table.distance[[row[int(g)] for g in train]]))
+    return SceneSet(out)
+
+
+def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainConfig, seed: int) -> None:
+    import dvclive
+
+    meta = {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
+            "frames_per_unit": cfg.frames_per_unit}
+    save_model(out / "model.pt", result.model, meta)
+    with atomic_path(out / "dvclive", directory=True) as tmp:
+        live = dvclive.Live(dir=str(tmp), save_dvc_exp=False, dvcyaml=False)
+        for rec in result.history:
+            live.step = int(rec["frames"])
+            for k, v in rec.items():
+                if k in ("frames", "phase", "algorithm", "updates") or not isinstance(v, (int, float)):
+                    continue
+                if isinstance(v, float) and not math.isfinite(v):
+                    continue
+                live.log_metric(f"{rec['algorithm']}/{k}", v, plot=True)
+            live.next_step()
+        live.summary = {"frames": result.phases[-1]["end_frames"],
+                        "wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)}
+        live.end()
+    write_json(out / "phases.json", {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
+                                     "frames_per_unit": cfg.frames_per_unit, "resumed": result.resumed,
+                                     "phases": result.phases,
+                                     "total_wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)})
+    plot_curves(out / "curves.png", result.history, result.phases, f"{schedule.name}, seed {seed}")
+
+
+def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = Path("."),
+        progress: bool | None = None) -> RunResult:
+    names = list(get(params, "scenes.names"))
+    cfg = train_config(get(params, "train"))
+    if progress is not None:
+        cfg = TrainConfig(**{**cfg.__dict__, "progress": progress})
+    schedules = get(params, "schedules")
+    if schedule_name not in schedules:
+        raise ConfigError(f"unknown schedule '{schedule_name}'; valid: {', '.join(sorted(schedules))}")
+    built = [n for n in names if (root / "data/scenes" / f"{n}.h5").exists()]
+    schedule = parse_schedule(schedule_name, schedules[schedule_name], frames_per_unit=cfg.frames_per_unit,
+                              all_scenes=names, built_scenes=built)
+    needs_bc = any(p.algorithm == "bc" for p in schedule.phases)
+    for n in schedule.scenes:
+        need = [root / f"data/splits/{n}.json", root / f"data/experts/{n}.h5"]
+        need += [root / f"data/datasets/{n}.npz"] if needs_bc else []
+        for path in need:
+            if not path.exists():
+                raise ConfigError(f"{path}: not found; run `dvc repro` for the stages before train")
+    scenes = load_scene_set(schedule.scenes, root / "data/scenes", root / "data/splits", root / "data/experts")
+    bc_data = [read_bc_dataset(root / f"data/datasets/{n}.npz") for n in schedule.scenes] if needs_bc else []
+    resume = root / "models/.resume" / schedule_name / f"seed{seed}.pt"
+    result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume)
+    write_outputs(root / "models" / schedule_name / f"seed{seed}", result, schedule, cfg, seed)
+    resume.unlink(missing_ok=True)
+    return result
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--schedule", required=True)
+    parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    set_threads()
+    result = run(args.schedule, args.seed, load_params(args.params))
+    for p in result.phases:
+        print(f"train {args.schedule} seed {args.seed}: phase {p['phase'] + 1} {p['algorithm']} "
+              f"{p['frames']} frames in {p['wall_seconds']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,45 @@
+"""conf/schedule/*.yaml and conf/train/*.yaml compose (with the defaults lines the pipeline's
+config.yaml uses) into params keys schedules.<name> and train, and every schedule validates."""
+
+import shutil
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from pipeline.nav.schedule import parse_schedule, train_config
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+NAMES = ["drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1"]
+DEFAULTS = ["train: default"] + [f"schedule@schedules.{n}: {n}" for n in NAMES]
+
+
+def _compose(tmp_path, overrides=()):
+    for group in ("train", "schedule"):
+        shutil.copytree(CONF / group, tmp_path / group)
+    (tmp_path / "config.yaml").write_text("defaults:\n" + "".join(f"  - {d}\n" for d in DEFAULTS) + "  - _self_\n")
+    with initialize_config_dir(config_dir=str(tmp_path), version_base=None):
+        return OmegaConf.to_container(compose("config", overrides=list(overrides)), resolve=True)
+
+
+def test_study_schedules_compose_and_validate(tmp_path):
+    cfg = _compose(tmp_path)
+    assert sorted(cfg["schedules"]) == sorted(NAMES) and cfg["train"]["schedule_names"] == NAMES
+    tc = train_config(cfg["train"])
+    scenes = ["a", "b"]
+    units = {}
+    for n in NAMES:
+        s = parse_schedule(n, cfg["schedules"][n], frames_per_unit=tc.frames_per_unit, all_scenes=scenes)
+        units[n] = [(p.algorithm, p.frames // tc.frames_per_unit) for p in s.phases]
+    assert units == {"drl1": [("drl", 1)], "il1": [("bc", 1)], "drl2": [("drl", 2)], "il2": [("bc", 2)],
+                     "drl1_il1": [("drl", 1), ("bc", 1)], "il1_drl1": [("bc", 1), ("drl", 1)]}
+    assert tc.drl.rmsprop.epsilon == 0.1 and tc.drl.t_max == 5 and tc.env.max_episode_steps == 5000
+
+
+def test_smoke_train_config_and_override(tmp_path):
+    cfg = _compose(tmp_path, ["train=smoke", "+schedules.mine.phases=[{algorithm: il, budget: {frames: 10}}]"])
+    tc = train_config(cfg["train"])
+    assert tc.frames_per_unit == 2000 and tc.drl.num_envs_per_scene == 16 and tc.drl.t_max == 5
+    s = parse_schedule("mine", cfg["schedules"]["mine"], frames_per_unit=tc.frames_per_unit, all_scenes=["a"])
+    assert s.phases[0].frames == 10

@@ -1,0 +1,56 @@
+"""The exact shortcut equals the plain forward, in values and in gradients."""
+
+import math
+
+import numpy as np
+import torch
+
+from pipeline.nav.env import NavScene, SceneSet
+from pipeline.nav.model import SiameseActorCritic, contiguous_groups
+from tests.nav.conftest import corridor_scene, grid_scene
+
+
+def _setup(dim=24, hidden=32):
+    ss = SceneSet([NavScene.from_scene(grid_scene(dim=dim), [0, 5, 7]),
+                   NavScene.from_scene(corridor_scene(dim=dim, seed=1), [4])])
+    g = torch.Generator().manual_seed(3)
+    model = SiameseActorCritic(dim, ss.names, hidden, generator=g)
+    hist = torch.randint(0, ss.num_states, (40, 4), generator=g)
+    tgt = torch.randint(0, ss.num_states, (40,), generator=g)
+    scene = torch.tensor([0] * 25 + [1] * 15)
+    return ss, model, hist, tgt, scene
+
+
+def _grads(model, loss):
+    model.zero_grad()
+    loss.backward()
+    return {k: p.grad.clone() for k, p in model.named_parameters() if p.grad is not None}
+
+
+def test_shortcut_forward_and_backward_equal_reference():
+    ss, model, hist, tgt, scene = _setup()
+    lr, vr = model.reference(ss.features, hist, tgt, scene)
+    gr = _grads(model, lr.square().sum() + vr.sum())
+    for trunk in ("tables", "sparse"):
+        if trunk == "tables":
+            z = model.trunk(model.tables(ss.features), hist, tgt)
+        else:
+            z = model.trunk_sparse(ss.features, hist, tgt)
+        lg, v = model.heads_forward(z, contiguous_groups(scene))
+        assert torch.allclose(lg, lr, atol=1e-5) and torch.allclose(v, vr, atol=1e-5)
+        gs = _grads(model, lg.square().sum() + v.sum())
+        assert gs.keys() == gr.keys()
+        for k in gr:
+            assert torch.allclose(gs[k], gr[k], atol=1e-5, rtol=1e-4), k
+
+
+def test_init_uniform_bounds_and_seeded():
+    _, model, *_ = _setup(dim=24, hidden=32)
+    w = model.siamese.weight
+    assert w.abs().max() <= 1 / math.sqrt(4 * 24) and w.abs().max() > 0.9 / math.sqrt(4 * 24)
+    assert model.heads[0].fc.weight.abs().max() <= 1 / math.sqrt(32)
+    a = SiameseActorCritic(8, ["x"], 16, generator=torch.Generator().manual_seed(1))
+    b = SiameseActorCritic(8, ["x"], 16, generator=torch.Generator().manual_seed(1))
+    for p, q in zip(a.parameters(), b.parameters()):
+        assert torch.equal(p, q)
+    assert len(model.heads) == 2 and model.heads[1].policy.out_features == 4

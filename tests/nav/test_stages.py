@@ -1,0 +1,71 @@
+"""The datasets and train stage shells on tiny scene files: outputs, numbers, early errors."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from pipeline.graph import distances_to, optimal_action_mask, pack_mask
+from pipeline.io import write_json
+from pipeline.nav.datasets import read_bc_dataset
+from pipeline.nav.train import load_model
+from pipeline.params import ConfigError
+from pipeline.scenes.contract import write_scene
+from pipeline.stages import datasets as datasets_stage
+from pipeline.stages import train as train_stage
+from tests.nav.conftest import corridor_scene, grid_scene
+
+
+def _build(root):
+    for sc, train, ev in ((grid_scene(dim=8, name="g"), [0, 9, 20, 30], [5]), (corridor_scene(dim=8, name="c"), [0, 4], [2])):
+        write_scene(root / "data/scenes" / f"{sc.name}.h5", sc)
+        write_json(root / "data/splits" / f"{sc.name}.json", {"scene": sc.name, "seed": 0, "train_targets": train,
+                                                              "eval_targets": ev, "eval_starts": {}})
+        targets = np.array(sorted(train + ev))
+        dist = distances_to(sc.graph, targets)
+        with h5py.File(root / "data/experts" / f"{sc.name}.h5", "w") as fh:
+            fh["targets"], fh["distance"] = targets, dist
+            fh["optimal_actions"] = pack_mask(optimal_action_mask(sc.graph, dist))
+        datasets_stage.run(sc.name, root / "data/scenes" / f"{sc.name}.h5", root / "data/experts" / f"{sc.name}.h5",
+                           root / "data/splits" / f"{sc.name}.json", 0, root / "data/datasets" / f"{sc.name}.npz",
+                           root / "data/datasets" / f"{sc.name}.json")
+
+
+def _params(**schedules):
+    return {"scenes": {"names": ["g", "c"]},
+            "train": {"seeds": [0], "frames_per_unit": 200, "hidden": 16, "progress": False, "log_every_updates": 1,
+                      "env": {"max_episode_steps": 30}, "drl": {"num_envs_per_scene": 4}, "bc": {"batch_size": 32}},
+            "schedules": schedules}
+
+
+def test_datasets_and_train_stage_outputs(tmp_path):
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    ds = read_bc_dataset(tmp_path / "data/datasets/g.npz")
+    assert set(np.unique(ds.target)) == {0, 9, 20, 30}
+    assert json.loads((tmp_path / "data/datasets/g.json").read_text())["samples"] == len(ds)
+    params = _params(il1_drl1={"phases": [{"algorithm": "il", "budget": {"units": 1}},
+                                          {"algorithm": "drl", "budget": {"units": 1}}]})
+    train_stage.run("il1_drl1", 0, params, root=tmp_path)
+    out = tmp_path / "models/il1_drl1/seed0"
+    ph = json.loads((out / "phases.json").read_text())
+    assert [p["algorithm"] for p in ph["phases"]] == ["bc", "drl"]
+    assert ph["phases"][0]["frames"] >= 200 and ph["phases"][1]["frames"] == 200  # 5 updates x 8 agents x 5 steps
+    assert all(p["wall_seconds"] > 0 for p in ph["phases"])
+    metrics = json.loads((out / "dvclive/metrics.json").read_text())
+    assert metrics["frames"] == ph["phases"][1]["end_frames"]
+    assert (out / "dvclive/plots/metrics/bc/loss.tsv").exists() and (out / "dvclive/plots/metrics/drl/loss.tsv").exists()
+    assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    model = load_model(out / "model.pt")
+    assert model.scene_names == ["g", "c"] and model.hidden == 16
+    assert not (tmp_path / "models/.resume/il1_drl1/seed0.pt").exists()
+
+
+def test_train_stage_rejects_before_loading(tmp_path):
+    (tmp_path / "data/scenes").mkdir(parents=True)
+    with pytest.raises(ConfigError, match="unknown schedule 'nope'; valid: a"):
+        train_stage.run("nope", 0, _params(a={"phases": [{"algorithm": "drl", "budget": {"units": 1}}]}), root=tmp_path)
+    bad = _params(a={"phases": [{"algorithm": "drl", "budget": {"units": 1}}], "scenes": ["g"]})
+    with pytest.raises(ConfigError, match="scene 'g' is not built; valid: none"):
+        train_stage.run("a", 0, bad, root=tmp_path)

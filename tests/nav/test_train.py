@@ -1,0 +1,139 @@
+"""Schedules: bad input fails early; determinism; IL -> DRL carries the weights; resume == uninterrupted."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline.nav.a2c import A2CConfig
+from pipeline.nav.bc import BCConfig
+from pipeline.nav.env import EnvConfig, NavScene, SceneSet
+from pipeline.nav.schedule import TrainConfig, parse_schedule, train_config
+from pipeline.nav.train import Interrupted, run_schedule
+from pipeline.params import ConfigError
+from tests.nav.conftest import corridor_scene, grid_scene
+from tests.nav.test_datasets_bc import dataset
+
+SCENES = ["grid", "corridor"]
+
+
+def tiny_setup():
+    g, c = grid_scene(dim=8), corridor_scene(dim=8, seed=1)
+    tg, tc = [0, 9, 20], [0, 4]
+    ss = SceneSet([NavScene.from_scene(g, tg), NavScene.from_scene(c, tc)])
+    return ss, [dataset(g, tg), dataset(c, tc)]
+
+
+def tiny_cfg(**kw) -> TrainConfig:
+    return TrainConfig(frames_per_unit=400, hidden=16, progress=False, log_every_updates=2,
+                       env=EnvConfig(max_episode_steps=30), drl=A2CConfig(num_envs_per_scene=4),
+                       bc=BCConfig(batch_size=16), **kw)
+
+
+def sched(phases, name="s"):
+    return parse_schedule(name, {"phases": phases}, frames_per_unit=400, all_scenes=SCENES)
+
+
+def weights(model):
+    return {k: v.clone() for k, v in model.state_dict().items()}
+
+
+def same(a, b):
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("phases,needle", [
+    ([{"algorithm": "ppo", "budget": {"frames": 10}}], "valid: a2c, bc, drl, il"),
+    ([{"algorithm": "drl"}], "needs a budget, one of: frames, units, seconds"),
+    ([{"algorithm": "drl", "budget": {"frames": -5}}], "must be a positive number"),
+    ([{"algorithm": "bc", "budget": {"hours": 1}}], "exactly one of frames, units, seconds"),
+    ([], "non-empty list"),
+])
+def test_bad_phases_fail_with_valid_options(phases, needle):
+    with pytest.raises(ConfigError, match=needle.replace("(", r"\(")):
+        sched(phases)
+
+
+def test_unbuilt_scene_fails_listing_built_ones():
+    with pytest.raises(ConfigError, match="scene 'kitchen_99' is not built; valid: corridor, grid"):
+        parse_schedule("x", {"phases": [{"algorithm": "drl", "budget": {"units": 1}}], "scenes": ["kitchen_99"]},
+                       frames_per_unit=10, all_scenes=SCENES, built_scenes=SCENES)
+
+
+def test_units_convert_and_unknown_train_key():
+    s = sched([{"algorithm": "il", "budget": {"units": 1.5}}, {"algorithm": "drl", "budget": {"seconds": 2}}])
+    assert s.phases[0].algorithm == "bc" and s.phases[0].frames == 600 and s.phases[1].seconds == 2.0
+    assert s.scenes == tuple(SCENES)
+    assert train_config({"drl": {"t_max": 3}, "seeds": [0]}).drl.t_max == 3
+    with pytest.raises(ConfigError, match=r"train.drl: unknown key 'tmax'; valid: .*t_max"):
+        train_config({"drl": {"tmax": 3}})
+
+
+def test_same_seed_same_weights_other_seed_differs():
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "bc", "budget": {"frames": 100}}, {"algorithm": "drl", "budget": {"frames": 200}}])
+    a = run_schedule(s, ss, data, tiny_cfg(), seed=3)
+    b = run_schedule(s, ss, data, tiny_cfg(), seed=3)
+    c = run_schedule(s, ss, data, tiny_cfg(), seed=4)
+    assert same(weights(a.model), weights(b.model)) and not same(weights(a.model), weights(c.model))
+    bc_frames, drl_frames = (p["frames"] for p in a.phases)
+    assert 100 <= bc_frames < 116 and drl_frames == 200  # BC: batches of <= 16 samples; DRL: 5 x (8 agents x 5)
+    drl = [r for r in a.history if r["algorithm"] == "drl"]
+    assert drl and drl[-1]["frames"] == bc_frames + 200 and drl[-1]["lr"] < drl[0]["lr"]
+
+
+def test_il_then_drl_starts_from_il_weights():
+    ss, data = tiny_setup()
+    il = run_schedule(sched([{"algorithm": "bc", "budget": {"frames": 160}}]), ss, data, tiny_cfg(), seed=5)
+    both = sched([{"algorithm": "bc", "budget": {"frames": 160}}, {"algorithm": "drl", "budget": {"frames": 40}}])
+    seen = {}
+    from pipeline.nav import a2c as a2c_mod
+
+    orig = a2c_mod.A2C.update
+
+    def spy(self, lr):
+        if "w" not in seen:
+            seen["w"] = weights(self.model)
+        return orig(self, lr)
+
+    a2c_mod.A2C.update = spy
+    try:
+        run_schedule(both, ss, data, tiny_cfg(), seed=5)
+    finally:
+        a2c_mod.A2C.update = orig
+    assert same(seen["w"], weights(il.model))
+    fresh = run_schedule(sched([{"algorithm": "drl", "budget": {"frames": 1}}]), ss, data,
+                         tiny_cfg(), seed=5, interrupt_after_updates=None)
+    assert not same(weights(fresh.model), weights(il.model))
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "drl", "budget": {"frames": 200}}, {"algorithm": "bc", "budget": {"frames": 160}},
+               {"algorithm": "drl", "budget": {"frames": 120}}])
+    cfg = tiny_cfg(checkpoint_every_updates=3)
+    full = run_schedule(s, ss, data, cfg, seed=7)
+    ck = tmp_path / "resume.pt"
+    for stop in (4, 6, 8):  # killed mid-phase, repeatedly, including just after a phase boundary
+        with pytest.raises(Interrupted):
+            run_schedule(s, ss, data, cfg, seed=7, resume_path=ck, interrupt_after_updates=stop)
+        assert ck.exists()
+    done = run_schedule(s, ss, data, cfg, seed=7, resume_path=ck)
+    assert done.resumed
+    assert same(weights(done.model), weights(full.model))
+    strip = lambda h: [{k: v for k, v in r.items() if k != "seconds"} for r in h]  # noqa: E731
+    assert strip(done.history) == strip(full.history)
+    assert [p["frames"] for p in done.phases] == [p["frames"] for p in full.phases]
+
+
+def test_resume_ignores_checkpoint_of_other_config(tmp_path):
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "drl", "budget": {"frames": 200}}])
+    ck = tmp_path / "resume.pt"
+    with pytest.raises(Interrupted):
+        run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=1, resume_path=ck,
+                     interrupt_after_updates=2)
+    other = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2, resume_path=ck)
+    plain = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2)
+    assert not other.resumed and same(weights(other.model), weights(plain.model))
