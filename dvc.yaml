@@ -60,3 +60,163 @@ stages:
         - data/scenes/${item}.h5
       outs:
         - reports/scenes/${item}
+
+  datasets:
+    foreach: ${scenes.names}
+    do:
+      cmd: python -m pipeline.stages.datasets --scene ${item}
+      deps:
+        - pipeline/stages/datasets.py
+        - pipeline/nav/datasets.py
+        - pipeline/graph.py
+        - data/scenes/${item}.h5
+        - data/experts/${item}.h5
+        - data/splits/${item}.json
+      params:
+        - train.datasets_seed
+      outs:
+        - data/datasets/${item}.npz
+        - data/datasets/${item}.json
+
+  train:
+    matrix:
+      schedule: ${train.schedule_names}
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed}
+    deps:
+      - pipeline/stages/train.py
+      - pipeline/nav/env.py
+      - pipeline/nav/model.py
+      - pipeline/nav/a2c.py
+      - pipeline/nav/bc.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/train.py
+      - pipeline/nav/curves.py
+      - data/scenes
+      - data/splits
+      - data/experts
+      - data/datasets
+    params:
+      - scenes.names
+      - schedules.${item.schedule}
+      - train.frames_per_unit
+      - train.hidden
+      - train.env
+      - train.drl
+      - train.bc
+      - train.log_every_updates
+    outs:
+      - models/${item.schedule}/seed${item.seed}/model.pt
+      - models/${item.schedule}/seed${item.seed}/curves.png
+    metrics:
+      - models/${item.schedule}/seed${item.seed}/phases.json:
+          cache: false
+      - models/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
+          cache: false
+    plots:
+      - models/${item.schedule}/seed${item.seed}/dvclive/plots:
+          cache: false
+          x: step
+
+  evaluate:
+    matrix:
+      schedule: ${train.schedule_names}
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.evaluate --schedule ${item.schedule} --seed ${item.seed}
+    deps:
+      - pipeline/stages/evaluate.py
+      - pipeline/evaluation.py
+      - pipeline/nav/model.py
+      - models/${item.schedule}/seed${item.seed}/model.pt
+      - data/scenes
+      - data/splits
+    params:
+      - scenes.names
+      - evaluation
+    outs:
+      - evaluations/${item.schedule}/seed${item.seed}
+
+  evaluate_reference:
+    foreach: [random, oracle]
+    do:
+      cmd: python -m pipeline.stages.evaluate --schedule ${item} --seed 0
+      deps:
+        - pipeline/stages/evaluate.py
+        - data/scenes
+        - data/splits
+      params:
+        - scenes.names
+        - evaluation
+      outs:
+        - evaluations/${item}/seed0
+
+  generalise:
+    foreach: ${train.seeds}
+    do:
+      cmd: python -m pipeline.stages.generalise --seed ${item}
+      deps:
+        - pipeline/stages/generalise.py
+        - pipeline/generalisation.py
+        - pipeline/evaluation.py
+        - models/${generalisation.schedule}/seed${item}/model.pt
+        - data/scenes
+        - data/splits
+      params:
+        - scenes.names
+        - generalisation
+      outs:
+        - evaluations/generalisation/seed${item}
+
+  report:
+    cmd: python -m pipeline.stages.report
+    deps:
+      - pipeline/stages/report.py
+      - pipeline/report.py
+      - pipeline/metrics.py
+      - pipeline/generalisation.py
+      - evaluations
+      - models
+      - data/scenes
+    params:
+      - scenes.names
+      - schedules
+      - train.seeds
+      - train.schedule_names
+      - train.frames_per_unit
+      - splits
+      - evaluation
+      - generalisation
+      - report
+    outs:
+      - reports/table1.csv:
+          cache: false
+      - reports/table1.md:
+          cache: false
+      - reports/figure4.csv:
+          cache: false
+      - reports/absolute.md:
+          cache: false
+      - reports/generalisation.csv:
+          cache: false
+      - reports/generalisation.md:
+          cache: false
+      - reports/index.md:
+          cache: false
+    metrics:
+      - reports/metrics.json:
+          cache: false
+    plots:
+      - reports/figure4.png:
+          cache: false
+      - reports/generalisation.png:
+          cache: false
+      - reports/trajectories.png:
+          cache: false
+
+plots:
+  - Table 1 average steps:
+      template: bar_horizontal
+      x: mean
+      y:
+        reports/table1.csv: schedule

@@ -20,6 +20,177 @@ encoder:
   name: efficientnet_lite0
   batch_size: 64
   options: {}
+train:
+  seeds:
+  - 0
+  - 1
+  - 2
+  schedule_names:
+  - drl1
+  - il1
+  - drl2
+  - il2
+  - drl1_il1
+  - il1_drl1
+  datasets_seed: 0
+  frames_per_unit: 60000
+  hidden: 512
+  checkpoint_every_s: 60.0
+  checkpoint_every_updates: 0
+  log_every_updates: 5
+  progress: true
+  env:
+    goal_reward: 10.0
+    step_reward: -0.01
+    collision_penalty: 0.0
+    max_episode_steps: 5000
+  drl:
+    num_envs_per_scene: 200
+    t_max: 5
+    gamma: 0.99
+    entropy_beta: 0.01
+    value_coef: 0.5
+    lr: 0.0007
+    anneal_lr: true
+    clip_reward: true
+    grad_clip_norm: 40.0
+    rmsprop:
+      decay: 0.99
+      momentum: 0.0
+      epsilon: 0.1
+      eps_inside_sqrt: true
+      init_square_avg: 1.0
+  bc:
+    batch_size: 4096
+    lr: 0.001
+    anneal_lr: true
+    forms:
+    - current
+    - path
+    grad_clip_norm: 40.0
+    optimizer: adam
+    rmsprop:
+      decay: 0.99
+      momentum: 0.0
+      epsilon: 0.1
+      eps_inside_sqrt: true
+      init_square_avg: 1.0
+schedules:
+  drl1:
+    phases:
+    - algorithm: drl
+      budget:
+        units: 1
+  il1:
+    phases:
+    - algorithm: il
+      budget:
+        units: 1
+  drl2:
+    phases:
+    - algorithm: drl
+      budget:
+        units: 2
+  il2:
+    phases:
+    - algorithm: il
+      budget:
+        units: 2
+  drl1_il1:
+    phases:
+    - algorithm: drl
+      budget:
+        units: 1
+    - algorithm: il
+      budget:
+        units: 1
+  il1_drl1:
+    phases:
+    - algorithm: il
+      budget:
+        units: 1
+    - algorithm: drl
+      budget:
+        units: 1
+usv:
+  seed: 0
+  seeds:
+  - 0
+  - 1
+  - 2
+  setups:
+  - gaussian_positional
+  - categorical_positional
+  - gaussian_radar
+  - categorical_radar
+  methods:
+  - gail
+  - trpo
+  env:
+    dt: 1.0
+    speed: 5.0
+    tau: 0.5
+    goal_distance: 220.0
+    goal_radius: 10.0
+    collision_radius: 3.0
+    bounds_radius: 250.0
+    max_steps: 100
+    start_min: 50.0
+    start_max: 100.0
+    heading_noise_deg: 0.0
+    goal_offset: 0.0
+    radar_size: 32
+    radar_range: 100.0
+    radar_blob: 6.0
+  reward:
+    sigma_obstacle: 5.0
+    sigma_goal: 100.0
+    obstacle_weight: 2.0
+    normalised: false
+  expert:
+    n_trajectories: 35
+    clearance_min: 15.0
+    clearance_max: 30.0
+    lookahead_min: 40.0
+    lookahead_max: 80.0
+    gain_min: 0.4
+    gain_max: 0.9
+    noise_deg: 2.0
+  trpo:
+    n_envs: 16
+    n_steps: 128
+    gamma: 0.99
+    gae_lambda: 0.95
+    max_kl: 0.01
+    cg_iters: 10
+    cg_damping: 0.1
+    fisher_subsample: 4
+    line_search_steps: 10
+    line_search_shrink: 0.5
+    vf_lr: 0.001
+    vf_epochs: 3
+    vf_batch: 256
+    log_std_init: -0.5
+    value_scale: 0.01
+  gail:
+    reward_form: positive
+    d_lr: 0.0003
+    d_epochs: 1
+    d_batch: 256
+    absorbing: true
+    logit_clip: 5.0
+  train:
+    total_steps:
+      gail: 49152
+      trpo: 32768
+    torch_threads: 1
+  evaluate:
+    n_episodes: 15
+    expert_seed: 0
+  report:
+    n_boot: 2000
+    ci_level: 0.95
+    bootstrap_seed: 0
 experts:
   all_pairs_max_states: 4000
 splits:
@@ -30,3 +201,12 @@ splits:
 evaluation:
   seed: 0
   max_steps: 10000
+generalisation:
+  schedule: drl2
+  seed: 0
+  targets_per_category: 5
+  starts_per_target: 20
+  max_steps: 1000
+  traces_per_scene: 2
+report:
+  bootstrap: 1000

@@ -4,6 +4,16 @@
 defaults:
   - scenes: miniworld        # scene source: miniworld (default, rendered) | thor (your dumps) | grid (tiny, tests)
   - encoder: efficientnet_lite0   # efficientnet_lite0 | resnet50 (your weights) | random_cnn (tests)
+  - train: default           # the navigation trainers (DRL, BC) and their budgets
+  # The study's six schedules; a new one is a file in conf/schedule/ and a line here, or a
+  # `dvc exp run -S 'schedules.<name>.phases=[...]'` override (add <name> to train.schedule_names).
+  - schedule@schedules.drl1: drl1
+  - schedule@schedules.il1: il1
+  - schedule@schedules.drl2: drl2
+  - schedule@schedules.il2: il2
+  - schedule@schedules.drl1_il1: drl1_il1
+  - schedule@schedules.il1_drl1: il1_drl1
+  - usv: default             # the USV study (GAIL vs. TRPO)
   - _self_
   - optional profile: null   # `profile=smoke` shrinks every stage so the whole pipeline runs in minutes
 
@@ -23,3 +33,16 @@ splits:
 evaluation:
   seed: 0
   max_steps: 10000           # a trial that has not reached the target by then is a failure (the study)
+
+generalisation:
+  # The re-implementation study's tests of a DRL model: trained targets, targets 1 and 2 steps
+  # from a trained target, other scenes (the head of one scene over another scene's targets).
+  schedule: drl2
+  seed: 0
+  targets_per_category: 5
+  starts_per_target: 20      # the study averages 20 episodes
+  max_steps: 1000            # the study's cap for these tests
+  traces_per_scene: 2        # trajectories drawn on the top-down map
+
+report:
+  bootstrap: 1000            # bootstrap resamples for the 95% intervals over seeds

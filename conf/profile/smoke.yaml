@@ -3,8 +3,22 @@
 defaults:
   - override /scenes: grid
   - override /encoder: random_cnn
+  - override /train: smoke
+  - override /usv: smoke
 
 splits:
   num_eval_targets: 2
   num_starts: 5
   num_train_targets: 6
+
+generalisation:
+  targets_per_category: 2
+  starts_per_target: 3
+  max_steps: 200
+  traces_per_scene: 1
+
+evaluation:
+  max_steps: 500
+
+report:
+  bootstrap: 50

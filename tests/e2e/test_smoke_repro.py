@@ -27,7 +27,7 @@ def _copy_repo(dst: Path) -> None:
                            capture_output=True, text=True).stdout.split()
     for rel in files:
         src = ROOT / rel
-        if not src.is_file() or rel.startswith(("data/scenes", "data/experts", "data/splits", "models/", "reports/")):
+        if not src.is_file() or rel.startswith(("data/", "models/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
             continue
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, dst / rel)
@@ -52,8 +52,11 @@ def _dvc(repo: Path, *args: str) -> str:
 def smoke_repo(tmp_path_factory):
     repo = tmp_path_factory.mktemp("repo")
     _copy_repo(repo)
-    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
     write_params(repo / "params.yaml", ["profile=smoke"])
+    git = ["git", "-c", "user.name=smoke", "-c", "user.email=smoke@localhost"]
+    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
+    subprocess.run([*git, "add", "-A"], cwd=repo, check=True, capture_output=True)
+    subprocess.run([*git, "commit", "-qm", "smoke"], cwd=repo, check=True)  # dvclive needs a commit
     out = _dvc(repo, "repro")
     return repo, out
 
@@ -84,3 +87,27 @@ def test_second_repro_does_nothing(smoke_repo):
     assert "changed" not in out, out
     out = _dvc(repo, "repro")
     assert "Running stage" not in out, out
+
+
+def test_reports_hold_numbers(smoke_repo):
+    repo, _ = smoke_repo
+    import pandas as pd
+
+    table = pd.read_csv(repo / "reports/table1.csv", index_col=0)
+    assert table.loc["drl1", "mean"] == pytest.approx(100.0)
+    for sched in ("il1", "drl2", "il2", "drl1_il1", "il1_drl1", "random"):
+        assert np.isfinite(table.loc[sched, "mean"]) and table.loc[sched, "mean"] > 0
+    # the oracle walks shortest paths: far fewer steps than any learned or random policy
+    assert table.loc["oracle", "mean"] < table.loc["random", "mean"]
+    metrics = json.loads((repo / "reports/metrics.json").read_text())
+    assert metrics["claims_total"] == 6 and set(metrics["success_rate"]) >= {"drl1", "il2", "oracle"}
+    assert metrics["success_rate"]["oracle"] == 1.0
+    records = pd.read_csv(repo / "evaluations/il2/seed0/episodes.csv")
+    assert (records.steps >= records.shortest).all() and records.success.any()
+    index = (repo / "reports/index.md").read_text()
+    assert "Table 1" in index and "IL 2 beats DRL 2" in index
+    for png in ("figure4.png", "generalisation.png", "trajectories.png"):
+        assert (repo / "reports" / png).stat().st_size > 5000
+    phases = json.loads((repo / "models/il1_drl1/seed0/phases.json").read_text())
+    algos = [p["algorithm"] for p in (phases["phases"] if isinstance(phases, dict) else phases)]
+    assert algos == ["bc", "drl"] or algos == ["il", "drl"], algos

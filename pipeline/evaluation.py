@@ -1,0 +1,193 @@
+"""Batched evaluation of a trained siamese actor-critic on a scene: every episode steps together.
+
+The protocol of the study: the stochastic policy (an action is sampled from pi, as the original
+evaluation does) walks from a start state until it reaches the target or a step cap (10,000 in
+the study); a trial that does not reach the target within the cap is a failure.
+
+Why it is fast. The weights are frozen, so the siamese layer's per-(state, slot) products and
+the target branch are computed once per model and scene (``model.tables``), and a step costs
+one gather-and-add plus the fusion layer and the head. All episodes of a scene step together;
+only the ones still running are computed; and agents that share a (history, target) key in a
+step (a policy that loops revisits the same keys) are computed once.
+
+Episode semantics are those of the training environment (:mod:`pipeline.nav.env`): the history
+is the start state four times at reset and each step shifts in the newest state; a blocked move
+leaves the agent where it is; an episode ends on the step that enters the target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from pipeline.nav.model import HISTORY, SiameseActorCritic
+
+
+@dataclass(frozen=True)
+class EpisodeBatch:
+    """Per-episode results, all (E,) arrays: target and start as given, the number of steps taken
+    (= the cap for a failure), whether the target was reached, and the final state."""
+
+    target: np.ndarray
+    start: np.ndarray
+    steps: np.ndarray
+    success: np.ndarray
+    final_state: np.ndarray
+
+
+def check_compatible(model: SiameseActorCritic, scene_name: str, feature_dim: int, *, head: str | None = None) -> int:
+    """Index of the head to use for ``scene_name`` (or for ``head``), or a ValueError that says why
+    this model cannot be evaluated there (another scene set, feature size or head count)."""
+    if feature_dim != model.feature_dim:
+        raise ValueError(
+            f"model expects features of size D = {model.feature_dim} but scene '{scene_name}' has D = {feature_dim} "
+            "(built with another encoder or scene source?)"
+        )
+    want = head or scene_name
+    if want not in model.scene_names:
+        raise ValueError(
+            f"model has no head for scene '{want}'; it was trained on {', '.join(model.scene_names)} "
+            f"({len(model.scene_names)} heads)"
+        )
+    return model.scene_names.index(want)
+
+
+def _sample(probs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """One action per row of ``probs`` by inverse CDF (one uniform draw per row)."""
+    u = torch.rand(probs.shape[0], 1, generator=generator)
+    cdf = probs.cumsum(dim=1)
+    return (cdf < u * cdf[:, -1:]).sum(dim=1).clamp_max(probs.shape[1] - 1)
+
+
+@torch.no_grad()
+def run_episodes(
+    model: SiameseActorCritic,
+    head: int,
+    features: np.ndarray,
+    graph: np.ndarray,
+    targets: Sequence[int],
+    starts: Sequence[int],
+    *,
+    max_steps: int = 10_000,
+    generator: torch.Generator,
+    memo_max_rows: int = 20_000_000,
+    trace: list | None = None,
+) -> EpisodeBatch:
+    """Run one episode per (targets[e], starts[e]) pair, all at once, with scene head ``head``.
+
+    The policy is a fixed function of (4-state history, target). A history is its oldest state
+    ``h0`` and three transition codes ``c_k`` (0: the agent stayed — reset padding or a blocked
+    move — else 1 + the action taken), so ``(target, h0, c1, c2, c3)`` indexes a dense table of
+    T x N x 125 rows. Each row's action probabilities are computed the first time an agent needs
+    it, in one batch with the step's other misses, and reused after: the computed numbers are the
+    network's, only never computed twice. Above ``memo_max_rows`` the table is not kept and every
+    step computes its agents' distinct keys. With ``trace`` (a list) the (E,) state vector after
+    every step is appended to it, for drawing a few trajectories.
+    """
+    targets_np = np.asarray(targets, dtype=np.int64)
+    starts_t = torch.as_tensor(np.asarray(starts, dtype=np.int64))
+    if targets_np.shape != tuple(starts_t.shape):
+        raise ValueError("targets and starts must have the same length")
+    n = graph.shape[0]
+    g = np.asarray(graph, dtype=np.int64)
+    succ = torch.from_numpy(np.where(g < 0, np.arange(n)[:, None], g))
+    tables = model.tables(torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32)))
+    head_mod = model.heads[head]
+
+    def policy(hist: torch.Tensor, tgt: torch.Tensor) -> torch.Tensor:
+        logits, _ = head_mod(model.trunk(tables, hist, tgt))
+        return torch.softmax(logits, dim=-1)
+
+    uniq_targets, tidx_np = np.unique(targets_np, return_inverse=True)
+    targets_t = torch.from_numpy(targets_np)
+    tidx = torch.from_numpy(tidx_np.astype(np.int64))
+    rows = len(uniq_targets) * n * 125
+    memo = rows <= memo_max_rows
+    if memo:
+        probs_table = torch.zeros(rows, 4)
+        known = torch.zeros(rows, dtype=torch.bool)
+
+    e = targets_t.numel()
+    state = starts_t.clone()
+    history = state[:, None].repeat(1, HISTORY)
+    codes = torch.zeros(e, HISTORY - 1, dtype=torch.int64)
+    steps = torch.zeros(e, dtype=torch.int64)
+    success = state == targets_t  # a start at the target needs no step (splits never draw one)
+    active = torch.nonzero(~success).squeeze(1)
+    weights = torch.tensor([25, 5, 1], dtype=torch.int64)
+    for _ in range(max_steps):
+        if active.numel() == 0:
+            break
+        hist, tgt = history[active], targets_t[active]
+        if memo:
+            row = ((tidx[active] * n + hist[:, 0]) * 125) + codes[active] @ weights
+            miss = row[~known[row]]
+            if miss.numel():
+                miss, first = _unique_first(miss, row)
+                probs_table[miss] = policy(hist[first], tgt[first])
+                known[miss] = True
+            probs = probs_table[row]
+        else:
+            keys = hist[:, 0] * (n ** 3) + hist[:, 1] * (n ** 2) + hist[:, 2] * n + hist[:, 3]
+            keys = keys * len(uniq_targets) + tidx[active] if n ** 4 * len(uniq_targets) < 2**62 else None
+            if keys is None:
+                probs = policy(hist, tgt)
+            else:
+                uniq, inv = torch.unique(keys, return_inverse=True)
+                first = torch.empty(uniq.numel(), dtype=torch.int64).scatter_(0, inv, torch.arange(inv.numel()))
+                probs = policy(hist[first], tgt[first])[inv]
+        action = _sample(probs, generator)
+        cur = state[active]
+        nxt = succ[cur, action]
+        code = torch.where(nxt == cur, 0, action + 1)
+        state[active] = nxt
+        history[active] = torch.cat([hist[:, 1:], nxt[:, None]], dim=1)
+        codes[active] = torch.cat([codes[active][:, 1:], code[:, None]], dim=1)
+        steps[active] += 1
+        reached = nxt == tgt
+        success[active[reached]] = True
+        active = active[~reached]
+        if trace is not None:
+            trace.append(state.numpy().copy())
+    return EpisodeBatch(
+        target=targets_np, start=starts_t.numpy(), steps=steps.numpy(), success=success.numpy(),
+        final_state=state.numpy(),
+    )
+
+
+def _unique_first(miss: torch.Tensor, row: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Distinct missing rows, and for each the position of one agent in ``row`` that needs it."""
+    uniq = torch.unique(miss)
+    pos = torch.searchsorted(uniq, row)
+    pos = pos.clamp_max(uniq.numel() - 1)
+    hit = uniq[pos] == row
+    first = torch.empty(uniq.numel(), dtype=torch.int64)
+    agents = torch.nonzero(hit).squeeze(1)
+    first.scatter_(0, pos[agents].flip(0), agents.flip(0))  # lowest agent index wins
+    return uniq, first
+
+
+@torch.no_grad()
+def run_episodes_loop(model, head, features, graph, targets, starts, *, max_steps=10_000, generator) -> EpisodeBatch:
+    """The plain way, for the benchmark and as a reference: one episode at a time, the full
+    per-frame forward (:meth:`SiameseActorCritic.reference`) at every step."""
+    feats = torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32))
+    n = graph.shape[0]
+    out = {k: [] for k in ("steps", "success", "final")}
+    for t, s in zip(targets, starts):
+        state, hist, steps = int(s), [int(s)] * HISTORY, 0
+        while state != t and steps < max_steps:
+            logits, _ = model.reference(feats, torch.tensor([hist]), torch.tensor([int(t)]), torch.tensor([head]))
+            a = int(_sample(torch.softmax(logits, -1), generator))
+            nxt = int(graph[state, a])
+            state = state if nxt < 0 else nxt
+            hist = hist[1:] + [state]
+            steps += 1
+        out["steps"].append(steps)
+        out["success"].append(state == t)
+        out["final"].append(state)
+    return EpisodeBatch(np.asarray(targets), np.asarray(starts), np.asarray(out["steps"]),
+                        np.asarray(out["success"]), np.asarray(out["final"]))

@@ -1,0 +1,176 @@
+"""The navigation study's report: Table 1, Figure 4 and the claims, from evaluation records only.
+
+Pure functions from DataFrames to DataFrames, text and figures; the report stage
+(:mod:`pipeline.stages.report`) reads the stage outputs and writes files.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from pipeline.metrics import STAT_LABELS, STATS, per_target, scene_stats, table1
+
+# The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
+STUDY_TABLE1 = {
+    "drl1": (100.0, 100.0, 100.0, 100.0),
+    "il1": (239.6, 38.4, 282.2, 447.7),
+    "drl2": (115.9, 81.6, 98.5, 147.9),
+    "il2": (135.6, 20.1, 71.6, 203.6),
+    "drl1_il1": (274.5, 24.4, 290.2, 609.9),
+    "il1_drl1": (93.2, 80.6, 112.8, 99.2),
+}
+LABELS = {"drl1": "DRL 1", "il1": "IL 1", "drl2": "DRL 2", "il2": "IL 2", "drl1_il1": "DRL 1 + IL 1",
+          "il1_drl1": "IL 1 + DRL 1", "random": "random policy", "oracle": "shortest path (oracle)"}
+REFERENCES = ("random", "oracle")
+
+
+def label(schedule: str) -> str:
+    return LABELS.get(schedule, schedule)
+
+
+def _cell(row: pd.Series, stat: str) -> str:
+    v, lo, hi = row[stat], row[f"{stat}_lo"], row[f"{stat}_hi"]
+    if not np.isfinite(v):
+        return "n/a"
+    return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
+
+
+def table1_markdown(table: pd.DataFrame, seeds: Mapping[str, int]) -> str:
+    """Our Table 1 (mean [95% interval] over seeds) with the study's value beside each cell."""
+    head = "| schedule | seeds | " + " | ".join(f"{STAT_LABELS[s]} (ours) | (study)" for s in STATS) + " |"
+    sep = "|" + "---|" * (2 + 2 * len(STATS))
+    lines = [head, sep]
+    for sched, row in table.iterrows():
+        study = STUDY_TABLE1.get(sched)
+        cells = []
+        for i, stat in enumerate(STATS):
+            cells += [_cell(row, stat), f"{study[i]:.1f}" if study else "-"]
+        lines.append(f"| {label(sched)} | {seeds.get(sched, 0)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure4_data(records: pd.DataFrame, baseline: str = "drl1", *, n_boot: int = 500, seed: int = 0) -> pd.DataFrame:
+    """Per (scene, schedule): average steps normalised to the baseline's seed-mean (x 100), with a
+    bootstrap interval over seeds, and the number of failed (scene, target) pairs (mean over seeds)."""
+    stats = scene_stats(records)
+    base = stats[stats.schedule == baseline].groupby("scene")["mean"].mean()
+    fails = per_target(records).groupby(["schedule", "scene", "seed"])["pair_failed"].sum()
+    fails = fails.groupby(["schedule", "scene"]).mean()
+    rng = np.random.default_rng(seed)
+    rows = []
+    for (sched, scene), grp in stats.groupby(["schedule", "scene"]):
+        vals = grp["mean"].to_numpy() / base[scene] * 100.0
+        boots = rng.choice(vals, size=(n_boot, vals.size)).mean(1)
+        rows.append({"schedule": sched, "scene": scene, "norm_avg_steps": vals.mean(),
+                     "lo": np.quantile(boots, 0.025), "hi": np.quantile(boots, 0.975),
+                     "failed_pairs": fails.get((sched, scene), 0.0), "seeds": vals.size})
+    return pd.DataFrame(rows)
+
+
+def plot_figure4(data: pd.DataFrame, order: Sequence[str], path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = sorted(data.scene.unique())
+    scheds = [s for s in order if s in set(data.schedule)]
+    fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(scenes)), 4.5))
+    width = 0.8 / max(1, len(scheds))
+    colours = plt.get_cmap("tab10")
+    for i, sched in enumerate(scheds):
+        d = data[data.schedule == sched].set_index("scene").reindex(scenes)
+        x = np.arange(len(scenes)) + (i - (len(scheds) - 1) / 2) * width
+        y = d["norm_avg_steps"].to_numpy()
+        err = np.vstack([y - d["lo"].to_numpy(), d["hi"].to_numpy() - y])
+        colour = "tab:red" if sched == "il2" else colours(i % 10)
+        ax.bar(x, y, width, yerr=err, capsize=2, label=label(sched), color=colour, alpha=0.9)
+        for xi, yi, f in zip(x, y, d["failed_pairs"].to_numpy()):
+            if f > 0:
+                ax.text(xi, yi, "x" * int(np.ceil(f)), ha="center", va="bottom", fontsize=7, color="black")
+    ax.axhline(100, color="grey", lw=0.8, ls="--")
+    ax.set_xticks(np.arange(len(scenes)), scenes, rotation=15)
+    ax.set_ylabel("average steps, DRL 1 = 100")
+    ax.set_title("Target generalisation: unseen targets (bars: mean over seeds, whiskers: 95% bootstrap; "
+                 "x = failed target pair)", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _interval(table: pd.DataFrame, sched: str, stat: str) -> tuple[float, float, float] | None:
+    if sched not in table.index:
+        return None
+    r = table.loc[sched]
+    return float(r[stat]), float(r[f"{stat}_lo"]), float(r[f"{stat}_hi"])
+
+
+def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[dict[str, str]]:
+    """Each claim of the study, with our numbers beside the study's and a verdict:
+    "reproduced" (holds and the 95% intervals over seeds separate; needs at least 2 seeds per
+    schedule), "direction only" (the point estimates agree but the intervals overlap, or there
+    is one seed), "not reproduced", or "not run"."""
+    seeds = seeds or {}
+
+    def compare(a: str, b: str, stat: str, text: str, study: str, less: bool = True) -> dict[str, str]:
+        ia, ib = _interval(table, a, stat), _interval(table, b, stat)
+        if ia is None or ib is None:
+            return {"claim": text, "study": study, "ours": "-", "verdict": "not run"}
+        holds = ia[0] < ib[0] if less else ia[0] > ib[0]
+        separate = ia[2] < ib[1] if less else ia[1] > ib[2]
+        separate = separate and min(seeds.get(a, 2), seeds.get(b, 2)) >= 2
+        verdict = "reproduced" if holds and separate else ("direction only" if holds else "not reproduced")
+        ours = f"{label(a)} {ia[0]:.1f} [{ia[1]:.1f}, {ia[2]:.1f}] vs {label(b)} {ib[0]:.1f} [{ib[1]:.1f}, {ib[2]:.1f}]"
+        return {"claim": text, "study": study, "ours": ours, "verdict": verdict}
+
+    out = [
+        compare("il2", "drl2", "mean", "IL 2 beats DRL 2 in average steps", "71.6 vs 98.5"),
+        compare("il1", "drl1", "mean", "IL 1 is worse than DRL 1", "282.2 vs 100", less=False),
+        compare("drl1_il1", "drl1", "mean", "DRL 1 + IL 1 is worse than DRL 1", "290.2 vs 100", less=False),
+    ]
+    close = _interval(table, "il1_drl1", "mean")
+    if close is None:
+        out.append({"claim": "IL 1 + DRL 1 is close to DRL 1", "study": "112.8 vs 100", "ours": "-", "verdict": "not run"})
+    else:
+        v, lo, hi = close
+        ok = (lo <= 100.0 <= hi or abs(v - 100.0) <= 15.0)
+        out.append({"claim": "IL 1 + DRL 1 is close to DRL 1 (within 15 % or interval covers 100)",
+                    "study": "112.8 vs 100", "ours": f"{v:.1f} [{lo:.1f}, {hi:.1f}]",
+                    "verdict": "reproduced" if ok else "not reproduced"})
+    out.append(compare("il2", "drl2", "min", "IL's minimum steps are far below DRL's (IL 2 vs DRL 2)", "20.1 vs 81.6"))
+    out.append(compare("il1", "drl1", "min", "IL's minimum steps are far below DRL's (IL 1 vs DRL 1)", "38.4 vs 100"))
+    return out
+
+
+def claims_markdown(rows: Sequence[Mapping[str, str]]) -> str:
+    lines = ["| claim of the study | study | ours (mean [95% interval]) | verdict |", "|---|---|---|---|"]
+    lines += [f"| {r['claim']} | {r['study']} | {r['ours']} | **{r['verdict']}** |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
+    """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs (mean over
+    seeds, with the range across seeds)."""
+    from pipeline.metrics import summary
+
+    s = summary(records)
+    lines = ["| schedule | average steps | success rate | SPL | failed target pairs |", "|---|---|---|---|---|"]
+    for sched in [o for o in order if o in s.index]:
+        r = s.loc[sched]
+
+        def f(col, fmt):
+            return f"{fmt.format(r[(col, 'mean')])} ({fmt.format(r[(col, 'min')])}-{fmt.format(r[(col, 'max')])})"
+
+        lines.append(f"| {label(sched)} | {f('avg_steps', '{:.1f}')} | {f('success_rate', '{:.1%}')} | "
+                     f"{f('spl', '{:.3f}')} | {f('failed_pairs', '{:.1f}')} |")
+    return "\n".join(lines) + "\n"
+
+
+def build_table1(records: pd.DataFrame, order: Sequence[str], *, baseline: str = "drl1", n_boot: int = 1000,
+                 seed: int = 0) -> pd.DataFrame:
+    """Table 1 over all schedules and the reference policies (normalised by the baseline)."""
+    return table1(records, baseline, n_boot=n_boot, seed=seed, order=list(order))

@@ -1,0 +1,93 @@
+"""Stage `generalise@<seed>`: the re-implementation study's evaluations of one DRL model.
+
+    python -m pipeline.stages.generalise --seed 0
+        reads  models/<generalisation.schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
+        writes evaluations/generalisation/seed<seed>/episodes.csv  per-episode logs (length, return,
+                                                                    initial and final shortest distance)
+               evaluations/generalisation/seed<seed>/traces.json   a few trajectories (state ids) to draw
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from pipeline.evaluation import check_compatible, run_episodes
+from pipeline.generalisation import generalisation_records
+from pipeline.io import atomic_path, write_json
+from pipeline.params import get, load_params
+from pipeline.seeding import derive_seed
+from pipeline.stages.common import cli, set_threads
+from pipeline.stages.evaluate import load_scenes
+
+
+def traces(model, scenes, count: int, max_steps: int, seed: int) -> list[dict]:
+    """Up to ``count`` trajectories per scene, to a trained target, from its farthest start."""
+    from pipeline.graph import distances_to
+
+    out = []
+    for scene, split in scenes:
+        head = model.scene_names.index(scene.name)
+        rng = np.random.default_rng(derive_seed(seed, scene.name, "traces"))
+        targets = rng.choice(np.asarray(split.train_targets), size=min(count, len(split.train_targets)), replace=False)
+        d = distances_to(scene.graph, targets)
+        starts = np.array([int(np.argmax(row)) for row in d])
+        trace: list = []
+        batch = run_episodes(model, head, scene.features(0), scene.graph, targets, starts, max_steps=max_steps,
+                             generator=torch.Generator().manual_seed(seed), trace=trace)
+        path = np.stack([starts] + trace, axis=1) if trace else starts[:, None]
+        for i in range(len(targets)):
+            steps = int(batch.steps[i])
+            out.append({"scene": scene.name, "target": int(targets[i]), "start": int(starts[i]),
+                        "success": bool(batch.success[i]), "steps": steps,
+                        "shortest": int(d[i, starts[i]]), "path": path[i, : steps + 1].tolist()})
+    return out
+
+
+def run(model_path: Path, scenes, cfg, out_dir: Path) -> dict:
+    from pipeline.nav.train import load_model
+
+    if not model_path.exists():
+        raise FileNotFoundError(f"no trained model at {model_path}; the generalisation study needs "
+                                f"generalisation.schedule's train stage")
+    model = load_model(model_path)
+    model.eval()
+    for scene, _ in scenes:
+        check_compatible(model, scene.name, scene.feature_dim)
+    seed = int(cfg["seed"])
+    t0 = time.perf_counter()
+    records = generalisation_records(model, scenes, targets_per_category=int(cfg["targets_per_category"]),
+                                     starts_per_target=int(cfg["starts_per_target"]),
+                                     max_steps=int(cfg["max_steps"]), seed=seed)
+    tr = traces(model, scenes, int(cfg["traces_per_scene"]), int(cfg["max_steps"]), seed)
+    wall = time.perf_counter() - t0
+    with atomic_path(out_dir, directory=True) as tmp:
+        records.to_csv(tmp / "episodes.csv", index=False)
+        (tmp / "traces.json").write_text(json.dumps(tr))
+        write_json(tmp / "summary.json", {"episodes": int(len(records)), "wall_seconds": round(wall, 2)})
+    return {"episodes": len(records), "wall": wall}
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    set_threads()
+    params = load_params(args.params)
+    cfg = get(params, "generalisation")
+    scenes = load_scenes(list(get(params, "scenes.names")), Path("data/scenes"), Path("data/splits"))
+    model_path = Path("models") / str(cfg["schedule"]) / f"seed{args.seed}" / "model.pt"
+    r = run(model_path, scenes, cfg, Path("evaluations/generalisation") / f"seed{args.seed}")
+    print(f"generalisation seed {args.seed}: {r['episodes']} episodes in {r['wall']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

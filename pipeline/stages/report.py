@@ -1,0 +1,257 @@
+"""Stage `report`: the navigation studies' reports, from stage outputs only.
+
+    python -m pipeline.stages.report
+        reads  evaluations/*/seed*/episodes.csv, evaluations/generalisation/seed*/,
+               models/*/seed*/phases.json, data/scenes/*.h5 (attributes, maps), data/experts/*.json
+        writes reports/table1.{csv,md}, reports/figure4.png, reports/absolute.md,
+               reports/generalisation.{csv,md,png}, reports/trajectories.png,
+               reports/metrics.json, reports/index.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from pipeline import report as rp
+from pipeline.io import atomic_path, write_json
+from pipeline.params import ConfigError, get, load_params
+from pipeline.stages.common import cli
+
+
+def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    frames = []
+    for sched in list(schedules) + list(rp.REFERENCES):
+        for seed in (seeds if sched not in rp.REFERENCES else [0]):
+            path = eval_dir / sched / f"seed{seed}" / "episodes.csv"
+            if not path.exists():
+                raise FileNotFoundError(f"{path}: missing; run `dvc repro evaluate@{sched}-{seed}`")
+            frames.append(pd.read_csv(path))
+    return pd.concat(frames, ignore_index=True)
+
+
+def read_phases(model_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    rows = []
+    for sched in schedules:
+        for seed in seeds:
+            path = model_dir / sched / f"seed{seed}" / "phases.json"
+            if path.exists():
+                data = json.loads(path.read_text())
+                for i, ph in enumerate(data["phases"] if isinstance(data, dict) else data):
+                    rows.append({"schedule": sched, "seed": seed, "phase": i, **{k: v for k, v in ph.items()
+                                                                                 if not isinstance(v, (dict, list))}})
+    return pd.DataFrame(rows)
+
+
+def scene_facts(scene_dir: Path, names: Sequence[str]) -> pd.DataFrame:
+    rows = []
+    for name in names:
+        with h5py.File(scene_dir / f"{name}.h5", "r") as fh:
+            rows.append({"scene": name, "states": int(fh["graph"].shape[0]),
+                         "feature_dim": int(fh["resnet_feature"].shape[2]),
+                         "source": str(fh.attrs.get("source", "?")), "encoder": str(fh.attrs.get("encoder", "?")),
+                         "build_seconds": float(fh.attrs.get("build_seconds", float("nan")))})
+    return pd.DataFrame(rows)
+
+
+def plot_trajectories(traces: list[dict], scene_dir: Path, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = sorted({t["scene"] for t in traces})
+    fig, axes = plt.subplots(1, max(1, len(scenes)), figsize=(3.2 * max(1, len(scenes)), 3.4), squeeze=False)
+    for ax, name in zip(axes[0], scenes):
+        with h5py.File(scene_dir / f"{name}.h5", "r") as fh:
+            loc = fh["location"][()]
+        ax.scatter(loc[:, 0], loc[:, 1], s=6, c="lightgrey")
+        for i, t in enumerate(tr for tr in traces if tr["scene"] == name):
+            p = loc[np.asarray(t["path"])]
+            jitter = 0.04 * (i - 0.5)
+            ax.plot(p[:, 0] + jitter, p[:, 1] + jitter, lw=1.2,
+                    label=f"{'reached' if t['success'] else 'failed'}: {t['steps']} steps (shortest {t['shortest']})")
+            ax.scatter(*loc[t["start"]], c="tab:blue", s=30, zorder=3)
+            ax.scatter(*loc[t["target"]], c="tab:green", marker="*", s=80, zorder=3)
+        ax.set_title(name, fontsize=9)
+        ax.set_aspect("equal")
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.05))
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle("DRL trajectories to trained targets (blue: start, green star: target)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_generalisation(records: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table = records.groupby(["seed", "category"]).agg(success=("success", "mean"), length=("length", "mean"))
+    order = [c for c in ["trained", "near_1", "near_2", "other_scene"] if c in table.index.get_level_values(1)]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, col, title in [(axes[0], "success", "success rate"), (axes[1], "length", "average episode length")]:
+        per = table[col].unstack("category")[order]
+        ax.bar(order, per.mean(), yerr=[per.mean() - per.min(), per.max() - per.mean()], capsize=3,
+               color=["tab:green", "tab:orange", "tab:red", "tab:grey"][: len(order)])
+        ax.set_title(f"{title} (bars: mean over seeds, whiskers: range)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    names = list(get(params, "scenes.names"))
+    schedules = list(get(params, "train.schedule_names"))
+    seeds = [int(s) for s in get(params, "train.seeds")]
+    if "drl1" not in schedules:
+        raise ConfigError("Table 1 is normalised by schedule 'drl1', which is not in schedules")
+    order = schedules + list(rp.REFERENCES)
+    records = read_records(root / "evaluations", schedules, seeds)
+    table = rp.build_table1(records, order, n_boot=int(get(params, "report.bootstrap")), seed=0)
+    fig4 = rp.figure4_data(records, n_boot=int(get(params, "report.bootstrap")))
+    claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
+    phases = read_phases(root / "models", schedules, seeds)
+    facts = scene_facts(root / "data/scenes", names)
+    gen_frames = []
+    traces: list[dict] = []
+    for seed in seeds:
+        gdir = root / "evaluations/generalisation" / f"seed{seed}"
+        if (gdir / "episodes.csv").exists():
+            gen_frames.append(pd.read_csv(gdir / "episodes.csv").assign(seed=seed))
+            if seed == seeds[0]:
+                traces = json.loads((gdir / "traces.json").read_text())
+    if not gen_frames:
+        raise FileNotFoundError("evaluations/generalisation/seed*/episodes.csv: missing; run `dvc repro generalise`")
+    gen = pd.concat(gen_frames, ignore_index=True)
+
+    staging = out / ".report.tmp"
+    with atomic_path(staging, directory=True) as tmp:
+        table.to_csv(tmp / "table1.csv", float_format="%.2f")
+        seeds_per = records.groupby("schedule")["seed"].nunique().to_dict()
+        t1_md = rp.table1_markdown(table, seeds_per)
+        (tmp / "table1.md").write_text("# Table 1: unseen targets, normalised so that DRL 1 = 100\n\n" + t1_md)
+        rp.plot_figure4(fig4, order, tmp / "figure4.png")
+        fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
+        abs_md = rp.absolute_markdown(records, order)
+        (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
+        gen_md = ""
+        if len(gen):
+            from pipeline.generalisation import generalisation_table
+
+            gt = generalisation_table(gen)
+            gt.to_csv(tmp / "generalisation.csv", float_format="%.3f")
+            gen_md = gt.to_markdown(floatfmt=".3f") + "\n"
+            (tmp / "generalisation.md").write_text("# Generalisation of the DRL model\n\n" + gen_md)
+            plot_generalisation(gen, tmp / "generalisation.png")
+            if traces:
+                plot_trajectories(traces, root / "data/scenes", tmp / "trajectories.png")
+        metrics = {
+            "table1_average_steps": {s: round(float(table.loc[s, "mean"]), 2) for s in table.index
+                                     if np.isfinite(table.loc[s, "mean"])},
+            "success_rate": records.groupby("schedule")["success"].mean().round(4).to_dict(),
+            "claims_reproduced": int(sum(c["verdict"] == "reproduced" for c in claims)),
+            "claims_total": len(claims),
+        }
+        write_json(tmp / "metrics.json", metrics)
+        index = render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, len(gen) > 0,
+                             bool(traces), time.perf_counter() - t0, root)
+        (tmp / "index.md").write_text(index)
+    # Everything is written; now move the files into reports/ (which also holds other stages'
+    # folders, so the stage's outputs are files, not the folder).
+    for f in sorted(staging.iterdir()):
+        f.replace(out / f.name)
+    staging.rmdir()
+    return {"claims": claims, "table": table}
+
+
+def _wall_times(root: Path, schedules, seeds) -> pd.DataFrame:
+    rows = []
+    for sched in list(schedules) + list(rp.REFERENCES):
+        for seed in (seeds if sched not in rp.REFERENCES else [0]):
+            p = root / "evaluations" / sched / f"seed{seed}" / "summary.json"
+            if p.exists():
+                rows.append({"schedule": sched, "seed": seed, **json.loads(p.read_text())})
+    return pd.DataFrame(rows)
+
+
+def render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, has_gen, has_traces, report_s,
+                 root: Path) -> str:
+    schedules = list(get(params, "train.schedule_names"))
+    seeds = [int(s) for s in get(params, "train.seeds")]
+    lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
+    lines += ["Generated by `dvc repro` from stage outputs only; every number below is recomputed from "
+              "`evaluations/`, `models/` and `data/`.", ""]
+    lines += ["## What was run", ""]
+    src = ", ".join(sorted(set(facts.source)))
+    enc = ", ".join(sorted(set(facts.encoder)))
+    lines += [f"- scene source: **{src}**; encoder: **{enc}** (D = {', '.join(map(str, sorted(set(facts.feature_dim))))})"]
+    if "miniworld" in src:
+        lines += ["- the scenes are MiniWorld stand-ins named after the study's AI2-THOR scenes, not the THOR scenes "
+                  "themselves; the features are EfficientNet-Lite0 ImageNet features, not ResNet-50"]
+    lines += [f"- seeds: {seeds}; evaluation: {get(params, 'splits.num_eval_targets')} unseen targets per scene x "
+              f"{get(params, 'splits.num_starts')} starts, stochastic policy, cap {get(params, 'evaluation.max_steps')} steps",
+              f"- frames per training unit: {get(params, 'train.frames_per_unit')}", ""]
+    lines += ["| scene | states | D | build (s) |", "|---|---|---|---|"]
+    lines += [f"| {r.scene} | {r.states} | {r.feature_dim} | {r.build_seconds:.1f} |" for r in facts.itertuples()]
+    lines += ["", "### Schedules and training wall time", ""]
+    lines += ["| schedule | phases | wall time per phase, mean over seeds (s) |", "|---|---|---|"]
+    for sched in schedules:
+        spec = get(params, f"schedules.{sched}")
+        ph = phases[phases.schedule == sched] if len(phases) else phases
+        walls = ph.groupby("phase")["wall_seconds"].mean().round(1).tolist() if len(ph) and "wall_seconds" in ph else []
+        desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" for p in spec["phases"])
+        lines.append(f"| {rp.label(sched)} | {desc} | {walls} |")
+    ev = _wall_times(root, schedules, seeds)
+    if len(ev):
+        lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
+                  f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
+    lines += ["", "## Table 1", "", "Mean over seeds [95% bootstrap interval], normalised per scene so that DRL 1 = 100, "
+              "then averaged over scenes; the study's value beside each cell. A failed trial counts at the step cap.", "",
+              t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", rp.claims_markdown(claims),
+              "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
+              "## Absolute numbers", "", abs_md]
+    if has_gen:
+        lines += ["## Re-implementation study: generalisation of the DRL model", "",
+                  f"Model: `{get(params, 'generalisation.schedule')}`; cap {get(params, 'generalisation.max_steps')} steps.",
+                  "", gen_md, "![generalisation](generalisation.png)", ""]
+        if has_traces:
+            lines += ["![trajectories](trajectories.png)", ""]
+    lines += ["## Scenes", ""]
+    lines += [f"- {n}: [map](scenes/{n}/{n}_map.png), [views](scenes/{n}/{n}_views.png)" for n in facts.scene]
+    lines += ["", f"_Report built in {report_s:.1f} s._", ""]
+    return "\n".join(lines)
+
+
+def _budget(phase: Mapping[str, Any]) -> str:
+    b = phase.get("budget", {})
+    if not isinstance(b, dict):
+        return str(b)
+    return ", ".join(f"{v} {k[:-1] if v == 1 and k.endswith('s') else k}" for k, v in b.items())
+
+
+@cli
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--params", default="params.yaml")
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    r = run(params, Path("."), Path("reports"))
+    for c in r["claims"]:
+        print(f"{c['verdict']:>16}: {c['claim']} ({c['ours']})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
