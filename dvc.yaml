@@ -129,6 +129,7 @@ stages:
       - pipeline/evaluation.py
       - pipeline/nav/model.py
       - models/${item.schedule}/seed${item.seed}/model.pt
+      - models/${item.schedule}/seed${item.seed}/phases.json
       - data/scenes
       - data/splits
     params:
@@ -176,7 +177,6 @@ stages:
       - pipeline/metrics.py
       - pipeline/generalisation.py
       - evaluations
-      - models
       - data/scenes
     params:
       - scenes.names
@@ -212,6 +212,89 @@ stages:
       - reports/generalisation.png:
           cache: false
       - reports/trajectories.png:
+          cache: false
+
+  # ---- the USV study (GAIL vs. pure RL, TRPO) ----
+  usv_demos:
+    cmd: python -m pipeline.stages.usv_demos
+    deps:
+      - pipeline/stages/usv_demos.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/env.py
+      - pipeline/usv/expert.py
+    params:
+      - usv.seed
+      - usv.env
+      - usv.expert
+    outs:
+      - data/usv/demos
+  usv_train:
+    matrix:
+      setup: ${usv.setups}
+      method: ${usv.methods}
+      seed: ${usv.seeds}
+    cmd: >-
+      python -m pipeline.stages.usv_train --setup ${item.setup} --method ${item.method}
+      --seed ${item.seed}
+    deps:
+      - pipeline/stages/usv_train.py
+      - pipeline/stages/usv_demos.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/env.py
+      - pipeline/usv/expert.py
+      - pipeline/usv/policy.py
+      - pipeline/usv/trpo.py
+      - pipeline/usv/gail.py
+      - data/usv/demos   # read by GAIL runs only; TRPO runs list it too (one matrix)
+    params:
+      - usv.env
+      - usv.reward
+      - usv.trpo
+      - usv.gail
+      - usv.train
+    outs:
+      - models/usv/${item.setup}-${item.method}-${item.seed}
+  usv_evaluate:
+    cmd: python -m pipeline.stages.usv_evaluate
+    deps:
+      - pipeline/stages/usv_evaluate.py
+      - pipeline/stages/usv_train.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/env.py
+      - pipeline/usv/expert.py
+      - pipeline/usv/policy.py
+      - pipeline/usv/evaluate.py
+      - models/usv
+    params:
+      - usv.setups
+      - usv.methods
+      - usv.seeds
+      - usv.env
+      - usv.reward.normalised
+      - usv.expert
+      - usv.evaluate
+      - usv.train.torch_threads
+    outs:
+      - data/usv/evaluation.json
+  usv_report:
+    cmd: python -m pipeline.stages.usv_report
+    deps:
+      - pipeline/stages/usv_report.py
+      - pipeline/usv/report.py
+      - pipeline/usv/evaluate.py
+      - data/usv/evaluation.json
+    params:
+      - usv.report
+    outs:
+      - reports/usv/table.md:
+          cache: false
+      - reports/usv/table.csv:
+          cache: false
+    metrics:
+      - reports/usv/metrics.json:
+          cache: false
+    plots:
+      - reports/usv/paths.png:
           cache: false
 
 plots:

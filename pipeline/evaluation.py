@@ -84,7 +84,8 @@ def run_episodes(
     T x N x 125 rows. Each row's action probabilities are computed the first time an agent needs
     it, in one batch with the step's other misses, and reused after: the computed numbers are the
     network's, only never computed twice. Above ``memo_max_rows`` the table is not kept and every
-    step computes its agents' distinct keys. With ``trace`` (a list) the (E,) state vector after
+    step computes its agents' distinct keys. The history's half of the fusion layer does not
+    depend on the target, so it is cached per history and shared by all targets. With ``trace`` (a list) the (E,) state vector after
     every step is appended to it, for drawing a few trajectories.
     """
     targets_np = np.asarray(targets, dtype=np.int64)
@@ -104,11 +105,16 @@ def run_episodes(
     uniq_targets, tidx_np = np.unique(targets_np, return_inverse=True)
     targets_t = torch.from_numpy(targets_np)
     tidx = torch.from_numpy(tidx_np.astype(np.int64))
-    rows = len(uniq_targets) * n * 125
+    hist_rows = n * 125
+    rows = len(uniq_targets) * hist_rows
     memo = rows <= memo_max_rows
     if memo:
+        # Two levels: the history's half of the fusion layer (shared by every target), then the
+        # action probabilities per (history, target).
         probs_table = torch.zeros(rows, 4)
         known = torch.zeros(rows, dtype=torch.bool)
+        half_table = torch.zeros(hist_rows, model.hidden)
+        half_known = torch.zeros(hist_rows, dtype=torch.bool)
 
     e = targets_t.numel()
     state = starts_t.clone()
@@ -123,11 +129,20 @@ def run_episodes(
             break
         hist, tgt = history[active], targets_t[active]
         if memo:
-            row = ((tidx[active] * n + hist[:, 0]) * 125) + codes[active] @ weights
+            hrow = hist[:, 0] * 125 + codes[active] @ weights
+            row = tidx[active] * hist_rows + hrow
             miss = row[~known[row]]
             if miss.numel():
                 miss, first = _unique_first(miss, row)
-                probs_table[miss] = policy(hist[first], tgt[first])
+                hmiss = hrow[first]
+                new = ~half_known[hmiss]
+                if bool(new.any()):
+                    hnew, hfirst = _unique_first(hmiss[new], hmiss)
+                    half_table[hnew] = model.trunk_state(tables, hist[first][hfirst])
+                    half_known[hnew] = True
+                z = model.trunk_combine(tables, half_table[hmiss], tgt[first])
+                logits, _ = head_mod(z)
+                probs_table[miss] = torch.softmax(logits, dim=-1)
                 known[miss] = True
             probs = probs_table[row]
         else:

@@ -106,13 +106,21 @@ class SiameseActorCritic(nn.Module):
 
     def trunk(self, tables: Tables, history: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Fusion-layer output (B, H) for histories (B, 4) and targets (B,) of state indices."""
+        return self.trunk_combine(tables, self.trunk_state(tables, history), target)
+
+    def trunk_state(self, tables: Tables, history: torch.Tensor) -> torch.Tensor:
+        """The history's half of the fusion layer's pre-activation (B, H): it does not depend on
+        the target, so frozen-weight evaluation computes it once per history for all targets."""
         h = self.hidden
         slots = torch.arange(HISTORY, device=history.device)
         idx = history * HISTORY + slots
         x = torch.nn.functional.embedding_bag(idx, tables.p, mode="sum")
         x = torch.relu(x + self.siamese.bias)
-        z = x @ self.fusion.weight[:, :h].t() + tables.target.index_select(0, target)
-        return torch.relu(z)
+        return x @ self.fusion.weight[:, :h].t()
+
+    def trunk_combine(self, tables: Tables, state_half: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Fusion-layer output from :meth:`trunk_state` and the targets (B,)."""
+        return torch.relu(state_half + tables.target.index_select(0, target))
 
     def trunk_sparse(self, features: torch.Tensor, history: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Same as :meth:`trunk`, computing W_k f_s only for the (state, slot) pairs and targets

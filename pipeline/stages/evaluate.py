@@ -142,9 +142,15 @@ def main(argv: list[str] | None = None) -> int:
     records = run(args.schedule, args.seed, scenes, model_path=model_path, max_steps=int(cfg["max_steps"]),
                   eval_seed=int(cfg["seed"]), progress=True)
     wall = time.perf_counter() - t0
-    write_records(Path("evaluations") / args.schedule / f"seed{args.seed}", records,
-                  {"schedule": args.schedule, "seed": args.seed, "wall_seconds": round(wall, 2),
-                   "agent_steps": int(records.steps.sum())})
+    extra = {"schedule": args.schedule, "seed": args.seed, "wall_seconds": round(wall, 2),
+             "agent_steps": int(records.steps.sum())}
+    phases = model_path.parent / "phases.json"
+    if phases.exists():  # carried along so that the report reads evaluations/ only
+        import json
+
+        data = json.loads(phases.read_text())
+        extra["train_phases"] = data["phases"] if isinstance(data, dict) else data
+    write_records(Path("evaluations") / args.schedule / f"seed{args.seed}", records, extra)
     print(f"evaluate {args.schedule} seed {args.seed}: success {records.success.mean():.1%}, "
           f"avg steps {records.steps.mean():.1f}, {records.steps.sum() / wall:,.0f} agent-steps/s")
     return 0

@@ -111,3 +111,17 @@ def test_reports_hold_numbers(smoke_repo):
     phases = json.loads((repo / "models/il1_drl1/seed0/phases.json").read_text())
     algos = [p["algorithm"] for p in (phases["phases"] if isinstance(phases, dict) else phases)]
     assert algos == ["bc", "drl"] or algos == ["il", "drl"], algos
+
+
+def test_usv_report_holds_numbers(smoke_repo):
+    repo, _ = smoke_repo
+    metrics = json.loads((repo / "reports/usv/metrics.json").read_text())
+    assert metrics["expert_success"] == 100.0  # the scripted expert clears every validation start
+    setups = ("gaussian_positional", "categorical_positional", "gaussian_radar", "categorical_radar")
+    for setup in setups:
+        for method in ("IL", "RL"):
+            m = metrics[f"{setup}_{method}"]
+            assert 0.0 <= m["ci_low"] <= m["success"] <= m["ci_high"] <= 100.0
+    table = (repo / "reports/usv/table.md").read_text()
+    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 8
+    assert (repo / "reports/usv/paths.png").stat().st_size > 5000

@@ -1,0 +1,50 @@
+"""Stage ``usv_report``: table, metrics and example-path figure from the evaluation record only.
+
+Writes ``<out_dir>/table.md``, ``table.csv``, ``metrics.json`` and ``paths.png``. Reads
+``usv.report``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.io import atomic_path, write_json, write_text
+from pipeline.params import get, load_params
+from pipeline.stages.usv_evaluate import OUT as EVAL_PATH
+from pipeline.usv import report
+
+OUT_DIR = Path("reports/usv")
+
+
+def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = OUT_DIR) -> list[dict]:
+    level = float(report_params["ci_level"])
+    rows = report.summarise(evaluation, np.random.default_rng(int(report_params["bootstrap_seed"])),
+                            int(report_params["n_boot"]), level)
+    out_dir = Path(out_dir)
+    write_text(out_dir / "table.md", report.table_markdown(rows, evaluation, level))
+    write_text(out_dir / "table.csv", report.table_csv(rows))
+    write_json(out_dir / "metrics.json", report.metrics(rows, evaluation))
+    with atomic_path(out_dir / "paths.png") as tmp:
+        report.plot_paths(evaluation, tmp)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--evaluation", default=str(EVAL_PATH))
+    parser.add_argument("--out", default=str(OUT_DIR))
+    args = parser.parse_args(argv)
+    params = get(load_params(args.params), "usv.report", source=args.params)
+    evaluation = json.loads(Path(args.evaluation).read_text())
+    run(evaluation, params, args.out)
+    print((Path(args.out) / "table.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

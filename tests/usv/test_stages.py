@@ -1,0 +1,88 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from pipeline import usv as usvlib
+from pipeline.stages import usv_demos, usv_evaluate, usv_report, usv_train
+from pipeline.usv.env import SetupError
+from pipeline.usv.expert import DemonstrationError
+
+CONF = Path(__file__).resolve().parents[2] / "conf" / "usv"
+
+
+def smoke() -> dict:
+    return yaml.safe_load((CONF / "smoke.yaml").read_text())
+
+
+@pytest.mark.parametrize("name", ["default", "smoke"])
+def test_every_config_builds_its_dataclasses(name):
+    usv = yaml.safe_load((CONF / f"{name}.yaml").read_text())
+    for kind in ("radar", "positional"):
+        usvlib.env_config(usv, kind)
+    usvlib.reward_config(usv), usvlib.expert_config(usv), usvlib.trpo_config(usv), usvlib.gail_config(usv)
+    assert set(usv) == set(yaml.safe_load((CONF / "default.yaml").read_text()))
+
+
+def test_whole_usv_part_on_smoke_config(tmp_path):
+    usv = smoke()
+    demos = usv_demos.run(usv, tmp_path / "demos")
+    assert demos["radar"].n_episodes == usv["expert"]["n_trajectories"] == 5
+    assert (tmp_path / "demos" / "demos_radar.npz").exists()
+    for setup in usv["setups"]:
+        for method in usv["methods"]:
+            res = usv_train.run(setup, method, 0, usv, tmp_path / "demos",
+                                usv_train.model_dir(tmp_path / "models", setup, method, 0), progress=False)
+            assert res["log"][-1]["steps"] == usv["train"]["total_steps"][method]
+    ev = usv_evaluate.run(usv, tmp_path / "models", tmp_path / "evaluation.json")
+    assert len(ev["runs"]) == 8 and all(len(r["success"]) == 15 for r in ev["runs"])
+    assert sum(ev["expert"]["success"]) == 15  # the scripted expert solves every validation start
+    rows = usv_report.run(json.loads((tmp_path / "evaluation.json").read_text()), usv["report"], tmp_path / "rep")
+    assert len(rows) == 8
+    metrics = json.loads((tmp_path / "rep" / "metrics.json").read_text())
+    assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is False
+    assert metrics["gaussian_radar_IL"]["paper"] == 53.3
+    table = (tmp_path / "rep" / "table.md").read_text()
+    assert "unnormalised" in table and table.count("| gaussian_radar |") == 2
+    assert (tmp_path / "rep" / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 9
+
+
+def test_same_config_and_seed_give_identical_records(tmp_path):
+    usv = smoke()
+    usv_demos.run(usv, tmp_path / "demos")
+    a = usv_train.run("categorical_radar", "gail", 3, usv, tmp_path / "demos", progress=False)
+    b = usv_train.run("categorical_radar", "gail", 3, usv, tmp_path / "demos", progress=False)
+    c = usv_train.run("categorical_radar", "gail", 4, usv, tmp_path / "demos", progress=False)
+    assert a["log"] == b["log"] and a["log"] != c["log"]
+    assert all(torch.equal(x, y) for x, y in zip(a["actor"].state_dict().values(), b["actor"].state_dict().values()))
+
+
+def test_bad_inputs_fail_before_training(tmp_path):
+    usv = smoke()
+    with pytest.raises(SetupError, match="unknown setup 'gaussian_sonar'"):
+        usv_train.run("gaussian_sonar", "gail", 0, usv, tmp_path)
+    with pytest.raises(SetupError, match="unknown method 'ppo'"):
+        usv_train.run("gaussian_radar", "ppo", 0, usv, tmp_path)
+    bad = {**usv, "env": {**usv["env"], "radar_size": 5}}
+    with pytest.raises(SetupError, match="radar_size=5"):
+        usv_train.run("gaussian_radar", "trpo", 0, bad, tmp_path)
+    typo = {**usv, "trpo": {**usv["trpo"], "max_kll": 0.1}}
+    with pytest.raises(SetupError, match="usv.trpo: unknown option.*max_kll"):
+        usv_train.run("gaussian_radar", "trpo", 0, typo, tmp_path)
+    # demonstrations recorded with a 16x16 radar, training asks for 20x20
+    usv_demos.run(usv, tmp_path / "demos")
+    wider = {**usv, "env": {**usv["env"], "radar_size": 20}}
+    with pytest.raises(DemonstrationError, match=r"demos_radar\.npz: observations have 259 features.*expects 403"):
+        usv_train.run("gaussian_radar", "gail", 0, wider, tmp_path / "demos")
+    # a demonstration file whose arrays do not agree
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    np.savez(broken / "demos_positional.npz", obs=np.zeros((4, 6)), actions=np.zeros(5),
+             positions=np.zeros((6, 2)), goals=np.zeros((1, 2)), episode_lengths=np.array([5]),
+             ends=np.array([1]), obs_kind="positional", radar_size=16)
+    with pytest.raises(DemonstrationError, match=r"demos_positional\.npz.*obs shape \(4, 6\) != \(T=5, D=6\)"):
+        usv_train.run("gaussian_positional", "gail", 0, usv, broken)
