@@ -33,7 +33,7 @@ train:
   - drl1_il1
   - il1_drl1
   datasets_seed: 0
-  frames_per_unit: 60000
+  frames_per_unit: 300000
   hidden: 512
   checkpoint_every_s: 60.0
   checkpoint_every_updates: 0

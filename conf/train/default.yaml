@@ -3,7 +3,7 @@
 seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
 schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1]   # the keys of `schedules` to train
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
-frames_per_unit: 60000                # 1 budget unit = this many frames (DRL env steps / BC samples); measured: ~30 min total on 2 shared cores (see benchmarks/train_bench.py)
+frames_per_unit: 300000               # 1 budget unit = this many frames (DRL env steps / BC samples). Measured on 2 quiet cores (benchmarks/train_bench.py): DRL 8.4k frames/s, BC 7.7k samples/s in the six-scene setting, so the 30 units of 3 seeds train in about 19 min
 hidden: 512                           # Zhu: 512
 checkpoint_every_s: 60.0              # resume checkpoint at least this often
 checkpoint_every_updates: 0
