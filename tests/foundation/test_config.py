@@ -58,3 +58,20 @@ def test_param_errors_name_the_key(tmp_path):
         choose("c", ["b", "a"], key="thing")
     with pytest.raises(ConfigError, match="not found"):
         load_params(tmp_path / "params.yaml")
+
+
+def test_dvc_exp_run_composes_the_same_params(tmp_path):
+    """`dvc exp run -S ...` (DVC's Hydra integration, enabled in .dvc/config) writes the same
+    params.yaml content as `python -m pipeline.config ...`, so either path may be used."""
+    import configparser
+
+    from dvc.utils.hydra import compose_and_dump
+
+    dvc_cfg = configparser.ConfigParser()
+    dvc_cfg.read(ROOT / ".dvc" / "config")
+    assert dvc_cfg["hydra"]["enabled"] == "true" and dvc_cfg["core"]["analytics"] == "false"
+    overrides = ["profile=smoke", "splits.num_starts=7"]
+    out = tmp_path / "params.yaml"
+    compose_and_dump(out, str(ROOT / dvc_cfg["hydra"]["config_dir"]), None, dvc_cfg["hydra"]["config_name"],
+                     str(ROOT), overrides)
+    assert yaml.safe_load(out.read_text()) == compose(overrides)
