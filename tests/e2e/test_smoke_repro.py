@@ -125,3 +125,32 @@ def test_usv_report_holds_numbers(smoke_repo):
     table = (repo / "reports/usv/table.md").read_text()
     assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 8
     assert (repo / "reports/usv/paths.png").stat().st_size > 5000
+
+
+def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
+    repo, _ = smoke_repo
+    before = (repo / "params.yaml").read_text()
+    try:
+        write_params(repo / "params.yaml", ["profile=smoke", "schedules.il1.phases=[{algorithm: il, budget: {units: 2}}]"])
+        status = json.loads(_dvc(repo, "status", "--json"))
+        changed = set(status)
+        assert "train@il1-0" in changed
+        assert changed <= {"train@il1-0", "evaluate@il1-0", "report"}, changed
+    finally:
+        (repo / "params.yaml").write_text(before)
+
+
+def test_a_new_schedule_is_an_override_not_code(smoke_repo):
+    repo, _ = smoke_repo
+    before = (repo / "params.yaml").read_text()
+    try:
+        write_params(repo / "params.yaml", [
+            "profile=smoke", "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]",
+            "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il3]"])
+        status = json.loads(_dvc(repo, "status", "--json"))
+        assert {"train@il3-0", "evaluate@il3-0"} <= set(status), sorted(status)
+        _dvc(repo, "repro", "train@il3-0")
+        phases = json.loads((repo / "models/il3/seed0/phases.json").read_text())["phases"]
+        assert [p["algorithm"] for p in phases] == ["bc"] and phases[0]["frames"] >= 3 * 2000
+    finally:
+        (repo / "params.yaml").write_text(before)
