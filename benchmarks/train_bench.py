@@ -145,7 +145,8 @@ def time_bc(ss: SceneSet, data, batch: int, updates: int) -> float:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--envs", type=int, default=1024, help="agents in the 1,600-state scene")
+    p.add_argument("--envs", type=int, default=2048,
+                   help="agents in the 1,600-state scene (measured: 1024 gives ~98x, 2048 ~146x the per-worker rate)")
     p.add_argument("--updates", type=int, default=6)
     p.add_argument("--quick", action="store_true")
     args = p.parse_args()
