@@ -32,3 +32,19 @@ def cli(fn: Callable[..., int | None]) -> Callable[..., int]:
             return 2
 
     return wrapper
+
+
+def scene_stage_args(doc: str | None, argv: list[str] | None, **extra: dict):
+    """The arguments every per-scene stage takes (``--scene``, ``--params``), plus ``extra``
+    (name -> add_argument keywords); returns ``(args, params)``."""
+    import argparse
+
+    from pipeline.params import load_params
+
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", required=True)
+    parser.add_argument("--params", default="params.yaml")
+    for name, kwargs in extra.items():
+        parser.add_argument(f"--{name.replace('_', '-')}", **kwargs)
+    args = parser.parse_args(argv)
+    return args, load_params(args.params)

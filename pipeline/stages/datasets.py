@@ -10,7 +10,6 @@ optimal paths are drawn with a numpy Generator seeded from ``train.datasets_seed
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -21,9 +20,9 @@ import numpy as np
 
 from pipeline.io import write_json
 from pipeline.nav.datasets import FORMS, BCDataset, build_bc_dataset, write_bc_dataset
-from pipeline.params import get, load_params
+from pipeline.params import get
 from pipeline.scenes.contract import read_scene
-from pipeline.stages.common import cli
+from pipeline.stages.common import cli, scene_stage_args
 from pipeline.seeding import derive_seed
 
 
@@ -51,11 +50,7 @@ def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed:
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scene", required=True)
-    parser.add_argument("--params", default="params.yaml")
-    args = parser.parse_args(argv)
-    params = load_params(args.params)
+    args, params = scene_stage_args(__doc__, argv)
     ds = run(args.scene, Path("data/scenes") / f"{args.scene}.h5", Path("data/experts") / f"{args.scene}.h5", Path("data/splits") / f"{args.scene}.json",
              int(get(params, "train.datasets_seed")), Path("data/datasets") / f"{args.scene}.npz",
              Path("data/datasets") / f"{args.scene}.json")

@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -18,9 +17,9 @@ import numpy as np
 
 from pipeline.experts import ExpertTable, compute_experts, summarise
 from pipeline.io import atomic_path, write_json
-from pipeline.params import get, load_params
+from pipeline.params import get
 from pipeline.scenes.contract import read_scene
-from pipeline.stages.common import cli
+from pipeline.stages.common import cli, scene_stage_args
 
 
 def write_table(path: Path, table: ExpertTable, attrs: dict[str, Any]) -> None:
@@ -60,11 +59,7 @@ def run(scene_path: Path, split_path: Path, all_pairs_max_states: int, out: Path
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scene", required=True)
-    parser.add_argument("--params", default="params.yaml")
-    args = parser.parse_args(argv)
-    params = load_params(args.params)
+    args, params = scene_stage_args(__doc__, argv)
     s = run(Path("data/scenes") / f"{args.scene}.h5", Path("data/splits") / f"{args.scene}.json",
             int(get(params, "experts.all_pairs_max_states")),
             Path("data/experts") / f"{args.scene}.h5", Path("data/experts") / f"{args.scene}.json")

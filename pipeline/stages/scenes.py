@@ -5,15 +5,14 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 from typing import Any, Mapping
 
-from pipeline.params import get, load_params
+from pipeline.params import get
 from pipeline.scenes.contract import write_scene
 from pipeline.scenes.sources import build_scene
-from pipeline.stages.common import cli, set_threads
+from pipeline.stages.common import cli, scene_stage_args, set_threads
 
 
 def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], out: Path, *,
@@ -39,13 +38,8 @@ def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scene", required=True)
-    parser.add_argument("--params", default="params.yaml")
-    parser.add_argument("--out-dir", type=Path, default=Path("data/scenes"))
-    args = parser.parse_args(argv)
+    args, params = scene_stage_args(__doc__, argv, out_dir={"type": Path, "default": Path("data/scenes")})
     set_threads()
-    params = load_params(args.params)
     summary = run(args.scene, get(params, "scenes"), get(params, "encoder"), args.out_dir / f"{args.scene}.h5",
                   progress=True)
     print(f"scene {summary['scene']}: {summary['num_states']} states, D = {summary['feature_dim']}, "

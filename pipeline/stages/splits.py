@@ -5,16 +5,15 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Any, Mapping
 
 from pipeline.io import write_json
-from pipeline.params import get, load_params
+from pipeline.params import get
 from pipeline.scenes.contract import read_scene
 from pipeline.seeding import derive_seed
 from pipeline.splits import Split, make_split
-from pipeline.stages.common import cli
+from pipeline.stages.common import cli, scene_stage_args
 
 
 def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
@@ -33,11 +32,7 @@ def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scene", required=True)
-    parser.add_argument("--params", default="params.yaml")
-    args = parser.parse_args(argv)
-    params = load_params(args.params)
+    args, params = scene_stage_args(__doc__, argv)
     split = run(Path("data/scenes") / f"{args.scene}.h5", get(params, "splits"),
                 Path("data/splits") / f"{args.scene}.json")
     print(f"split {args.scene}: {len(split.train_targets)} training targets, eval targets {split.eval_targets}")
