@@ -7,7 +7,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup system-deps repro test bench params clean-venv
+.PHONY: setup system-deps repro test bench plots params clean-venv
 
 setup: $(STAMP) system-deps
 
@@ -33,6 +33,10 @@ test: setup
 
 bench: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) benchmarks/run_all.py
+
+# Every DVC plot on one offline page: dvc_plots/index.html (Vega from the npm registry, no CDN).
+plots: setup
+	DVC="$(abspath $(VENV))/bin/dvc" bash scripts/plots.sh
 
 clean-venv:
 	rm -rf $(VENV)

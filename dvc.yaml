@@ -109,9 +109,9 @@ stages:
     outs:
       - models/${item.schedule}/seed${item.seed}/model.pt
       - models/${item.schedule}/seed${item.seed}/curves.png
-    metrics:
       - models/${item.schedule}/seed${item.seed}/phases.json:
           cache: false
+    metrics:
       - models/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
           cache: false
     plots:
