@@ -176,10 +176,13 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                 bar.close()
                 raise Interrupted(f"interrupted after {total_updates} updates")
         bar.close()
+        # Where the phase ended: the last logged BC accuracy / loss, or DRL training episodes.
+        last = next((h for h in reversed(history) if h["phase"] == pi), {})
+        final = {f"final_{k}": last[k] for k in ("accuracy", "loss", "episode_length", "success") if k in last}
         phase_records.append({"phase": pi, "algorithm": phase.algorithm, "budget_frames": phase.frames,
                               "budget_seconds": phase.seconds, "frames": frames, "updates": updates,
                               "wall_seconds": round(elapsed(), 3), "end_frames": global_frames,
-                              "resumed": resumed})
+                              "resumed": resumed, **final})
         if resume_path is not None:
             _save(resume_path, snapshot(None, pi + 1))
     return RunResult(model=model, phases=phase_records, history=history, resumed=resumed)

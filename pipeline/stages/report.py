@@ -206,13 +206,17 @@ def render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, 
     lines += ["| scene | states | D | build (s) |", "|---|---|---|---|"]
     lines += [f"| {r.scene} | {r.states} | {r.feature_dim} | {r.build_seconds:.1f} |" for r in facts.itertuples()]
     lines += ["", "### Schedules and training wall time", ""]
-    lines += ["| schedule | phases | wall time per phase, mean over seeds (s) |", "|---|---|---|"]
+    lines += ["| schedule | phases | wall time per phase, mean over seeds (s) | end of each phase, mean over seeds |",
+              "|---|---|---|---|"]
     for sched in schedules:
         spec = get(params, f"schedules.{sched}")
         ph = phases[phases.schedule == sched] if len(phases) else phases
         walls = ph.groupby("phase")["wall_seconds"].mean().round(1).tolist() if len(ph) and "wall_seconds" in ph else []
         desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" for p in spec["phases"])
-        lines.append(f"| {rp.label(sched)} | {desc} | {walls} |")
+        lines.append(f"| {rp.label(sched)} | {desc} | {walls} | {_phase_ends(ph)} |")
+    lines += ["", "BC accuracy: the share of training samples whose most likely action is optimal; DRL success: "
+              "the share of training episodes that ended at the target (episodes cut at 5,000 steps count as "
+              "failures, and only episodes that finished within the budget are counted)."]
     ev = _wall_times(root, schedules, seeds)
     if len(ev):
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
@@ -232,6 +236,16 @@ def render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, 
     lines += [f"- {n}: [map](scenes/{n}/{n}_map.png), [views](scenes/{n}/{n}_views.png)" for n in facts.scene]
     lines += ["", f"_Report built in {report_s:.1f} s._", ""]
     return "\n".join(lines)
+
+
+def _phase_ends(ph: pd.DataFrame) -> str:
+    parts = []
+    for i, grp in ph.groupby("phase") if len(ph) else []:
+        if "final_accuracy" in grp and grp["final_accuracy"].notna().any():
+            parts.append(f"BC accuracy {grp['final_accuracy'].mean():.1%}")
+        elif "final_success" in grp and grp["final_success"].notna().any():
+            parts.append(f"DRL success {grp['final_success'].mean():.1%}")
+    return "; ".join(parts) or "-"
 
 
 def _budget(phase: Mapping[str, Any]) -> str:

@@ -111,6 +111,9 @@ def test_reports_hold_numbers(smoke_repo):
     phases = json.loads((repo / "models/il1_drl1/seed0/phases.json").read_text())
     algos = [p["algorithm"] for p in (phases["phases"] if isinstance(phases, dict) else phases)]
     assert algos == ["bc", "drl"] or algos == ["il", "drl"], algos
+    bc, drl = phases["phases"]
+    assert 0.0 <= bc["final_accuracy"] <= 1.0 and 0.0 <= drl["final_success"] <= 1.0
+    assert "BC accuracy" in index and "DRL success" in index
 
 
 def test_usv_report_holds_numbers(smoke_repo):
