@@ -145,15 +145,13 @@ def run_episodes(
                 probs_table[miss] = torch.softmax(logits, dim=-1)
                 known[miss] = True
             probs = probs_table[row]
+        elif n ** 4 * len(uniq_targets) < 2**62:  # agents sharing a (history, target) key this step
+            keys = ((hist[:, 0] * n + hist[:, 1]) * n + hist[:, 2]) * n + hist[:, 3]
+            uniq, inv = torch.unique(keys * len(uniq_targets) + tidx[active], return_inverse=True)
+            first = torch.empty(uniq.numel(), dtype=torch.int64).scatter_(0, inv, torch.arange(inv.numel()))
+            probs = policy(hist[first], tgt[first])[inv]
         else:
-            keys = hist[:, 0] * (n ** 3) + hist[:, 1] * (n ** 2) + hist[:, 2] * n + hist[:, 3]
-            keys = keys * len(uniq_targets) + tidx[active] if n ** 4 * len(uniq_targets) < 2**62 else None
-            if keys is None:
-                probs = policy(hist, tgt)
-            else:
-                uniq, inv = torch.unique(keys, return_inverse=True)
-                first = torch.empty(uniq.numel(), dtype=torch.int64).scatter_(0, inv, torch.arange(inv.numel()))
-                probs = policy(hist[first], tgt[first])[inv]
+            probs = policy(hist, tgt)
         action = _sample(probs, generator)
         cur = state[active]
         nxt = succ[cur, action]
@@ -190,7 +188,6 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
     """The plain way, for the benchmark and as a reference: one episode at a time, the full
     per-frame forward (:meth:`SiameseActorCritic.reference`) at every step."""
     feats = torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32))
-    n = graph.shape[0]
     out = {k: [] for k in ("steps", "success", "final")}
     for t, s in zip(targets, starts):
         state, hist, steps = int(s), [int(s)] * HISTORY, 0

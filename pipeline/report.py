@@ -11,7 +11,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from pipeline.metrics import STAT_LABELS, STATS, per_target, scene_stats, table1
+from pipeline.metrics import STAT_LABELS, STATS, per_target, scene_stats
 
 # The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
 STUDY_TABLE1 = {
@@ -168,9 +168,3 @@ def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
         lines.append(f"| {label(sched)} | {f('avg_steps', '{:.1f}')} | {f('success_rate', '{:.1%}')} | "
                      f"{f('spl', '{:.3f}')} | {f('failed_pairs', '{:.1f}')} |")
     return "\n".join(lines) + "\n"
-
-
-def build_table1(records: pd.DataFrame, order: Sequence[str], *, baseline: str = "drl1", n_boot: int = 1000,
-                 seed: int = 0) -> pd.DataFrame:
-    """Table 1 over all schedules and the reference policies (normalised by the baseline)."""
-    return table1(records, baseline, n_boot=n_boot, seed=seed, order=list(order))

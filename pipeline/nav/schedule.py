@@ -101,8 +101,8 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
 # -- the train config ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainConfig:
-    frames_per_unit: int = 60_000
-    """frames in one budget unit (DRL env steps / BC samples); chosen so that the study fits ~30 min"""
+    frames_per_unit: int = 300_000
+    """frames in one budget unit (DRL env steps / BC samples); the study's 30 units train in ~16 min"""
     hidden: int = 512
     """width of every hidden layer (Zhu: 512)"""
     checkpoint_every_s: float = 60.0

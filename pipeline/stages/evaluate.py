@@ -52,12 +52,10 @@ def _random_walk(graph: np.ndarray, targets: np.ndarray, starts: np.ndarray, max
     return EpisodeBatch(targets, starts, steps.numpy(), (state == tgt).numpy(), state.numpy())
 
 
-def _oracle(scene: Scene, targets: np.ndarray, starts: np.ndarray) -> EpisodeBatch:
-    from pipeline.graph import distances_to
-
-    uniq, inv = np.unique(targets, return_inverse=True)
-    d = distances_to(scene.graph, uniq)[inv, starts]
-    return EpisodeBatch(targets, starts, d.astype(np.int64), d >= 0, np.where(d >= 0, targets, starts))
+def _oracle(targets: np.ndarray, starts: np.ndarray, shortest: np.ndarray) -> EpisodeBatch:
+    """The shortest-path policy: ``shortest`` steps, always successful where reachable."""
+    return EpisodeBatch(targets, starts, shortest.astype(np.int64), shortest >= 0,
+                        np.where(shortest >= 0, targets, starts))
 
 
 def episodes_for(split: Split) -> tuple[np.ndarray, np.ndarray]:
@@ -88,16 +86,16 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
         it = tqdm(scenes, desc=f"evaluate {schedule} seed {seed}", unit="scene")
     for scene, split in it:
         targets, starts = episodes_for(split)
+        uniq, inv = np.unique(targets, return_inverse=True)
+        dist = distances_to(scene.graph, uniq)
         gen = torch.Generator().manual_seed(derive_seed(eval_seed, schedule, seed, scene.name))
         if schedule == "random":
             batch = _random_walk(scene.graph, targets, starts, max_steps, gen)
         elif schedule == "oracle":
-            batch = _oracle(scene, targets, starts)
+            batch = _oracle(targets, starts, dist[inv, starts])
         else:
             batch = run_episodes(model, heads[scene.name], scene.features(0), scene.graph, targets, starts,
                                  max_steps=max_steps, generator=gen)
-        uniq, inv = np.unique(targets, return_inverse=True)
-        dist = distances_to(scene.graph, uniq)
         frames.append(pd.DataFrame({
             "schedule": schedule, "seed": int(seed), "scene": scene.name, "target": batch.target,
             "start": batch.start, "steps": batch.steps, "success": batch.success,

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline import report as rp
+from pipeline.metrics import table1
 from pipeline.io import atomic_path, write_json
 from pipeline.params import ConfigError, get, load_params
 from pipeline.stages.common import cli
@@ -37,16 +38,25 @@ def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int])
     return pd.concat(frames, ignore_index=True)
 
 
-def read_phases(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
-    """Training wall time per phase, as the evaluate stage carried it over from the model."""
+def read_summaries(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    """One row per evaluation stage's summary.json (wall time, agent-steps, training phases)."""
     rows = []
-    for sched in schedules:
-        for seed in seeds:
+    for sched in list(schedules) + list(rp.REFERENCES):
+        for seed in (seeds if sched not in rp.REFERENCES else [0]):
             path = eval_dir / sched / f"seed{seed}" / "summary.json"
             if path.exists():
-                for i, ph in enumerate(json.loads(path.read_text()).get("train_phases", [])):
-                    rows.append({"schedule": sched, "seed": seed, "phase": i, **{k: v for k, v in ph.items()
-                                                                                 if not isinstance(v, (dict, list))}})
+                rows.append({"schedule": sched, "seed": seed, **json.loads(path.read_text())})
+    return pd.DataFrame(rows)
+
+
+def training_phases(summaries: pd.DataFrame) -> pd.DataFrame:
+    """Training wall time and end state per phase, as the evaluate stage carried them over."""
+    rows = []
+    for s in summaries.itertuples():
+        phases = getattr(s, "train_phases", None)  # NaN for the reference policies
+        for i, ph in enumerate(phases if isinstance(phases, list) else []):
+            rows.append({"schedule": s.schedule, "seed": s.seed, "phase": i,
+                         **{k: v for k, v in ph.items() if not isinstance(v, (dict, list))}})
     return pd.DataFrame(rows)
 
 
@@ -119,10 +129,11 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         raise ConfigError("Table 1 is normalised by schedule 'drl1', which is not in schedules")
     order = schedules + list(rp.REFERENCES)
     records = read_records(root / "evaluations", schedules, seeds)
-    table = rp.build_table1(records, order, n_boot=int(get(params, "report.bootstrap")), seed=0)
+    table = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order)
     fig4 = rp.figure4_data(records, n_boot=int(get(params, "report.bootstrap")))
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
-    phases = read_phases(root / "evaluations", schedules, seeds)
+    summaries = read_summaries(root / "evaluations", schedules, seeds)
+    phases = training_phases(summaries)
     facts = scene_facts(root / "data/scenes", names)
     gen_frames = []
     traces: list[dict] = []
@@ -165,8 +176,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
             "claims_total": len(claims),
         }
         write_json(tmp / "metrics.json", metrics)
-        index = render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, len(gen) > 0,
-                             bool(traces), time.perf_counter() - t0, root)
+        index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
+                             bool(traces), time.perf_counter() - t0)
         (tmp / "index.md").write_text(index)
     # Everything is written; now move the files into reports/ (which also holds other stages'
     # folders, so the stage's outputs are files, not the folder).
@@ -176,18 +187,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     return {"claims": claims, "table": table}
 
 
-def _wall_times(root: Path, schedules, seeds) -> pd.DataFrame:
-    rows = []
-    for sched in list(schedules) + list(rp.REFERENCES):
-        for seed in (seeds if sched not in rp.REFERENCES else [0]):
-            p = root / "evaluations" / sched / f"seed{seed}" / "summary.json"
-            if p.exists():
-                rows.append({"schedule": sched, "seed": seed, **json.loads(p.read_text())})
-    return pd.DataFrame(rows)
-
-
-def render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, has_gen, has_traces, report_s,
-                 root: Path) -> str:
+def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s) -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
     lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
@@ -217,7 +217,6 @@ def render_index(params, facts, phases, t1_md, abs_md, claims, gen_md, records, 
     lines += ["", "BC accuracy: the share of training samples whose most likely action is optimal; DRL success: "
               "the share of training episodes that ended at the target (episodes cut at 5,000 steps count as "
               "failures, and only episodes that finished within the budget are counted)."]
-    ev = _wall_times(root, schedules, seeds)
     if len(ev):
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
                   f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]

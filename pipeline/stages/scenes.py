@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -25,15 +26,10 @@ def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
         raise ConfigError(f"scene '{name}' is not in scenes.names; valid: {', '.join(names)}")
     t0 = time.perf_counter()
     scene = build_scene(name, scenes_cfg, encoder_cfg, progress=progress)
-    attrs = dict(scene.attrs)
-    attrs["build_seconds"] = round(time.perf_counter() - t0, 3)
-    from pipeline.scenes.contract import Scene
-
-    scene = Scene(scene.observation, scene.resnet_feature, scene.location, scene.rotation, scene.graph,
-                  scene.distance, attrs, name)
+    seconds = round(time.perf_counter() - t0, 3)
+    scene = dataclasses.replace(scene, attrs={**scene.attrs, "build_seconds": seconds})
     write_scene(out, scene)
-    return {"scene": name, "num_states": scene.num_states, "feature_dim": scene.feature_dim,
-            "seconds": attrs["build_seconds"]}
+    return {"scene": name, "num_states": scene.num_states, "feature_dim": scene.feature_dim, "seconds": seconds}
 
 
 @cli
