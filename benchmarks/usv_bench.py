@@ -52,7 +52,7 @@ def bench_ours(cfg: EnvConfig, iters: int) -> dict:
     tcfg = trpo.TRPOConfig(n_envs=N_ENVS, n_steps=N_STEPS)
     venv = USVVecEnv(cfg, N_ENVS, np.random.default_rng(0), RewardConfig())
     gen = torch.Generator().manual_seed(0)
-    opt = torch.optim.Adam(critic.parameters(), lr=tcfg.vf_lr)
+    opt = trpo.critic_optimizer(critic, tcfg)
     tracker = trpo.EpisodeTracker(N_ENVS)
     obs = venv.reset()
     collect_t = update_t = 0.0

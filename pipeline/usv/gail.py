@@ -146,7 +146,7 @@ def gail_rewards(disc: Discriminator, ro: trpo.Rollout, cfg: GAILConfig, gamma: 
 def learn(actor, critic, disc: Discriminator, venv, expert: ExpertSet, tcfg: trpo.TRPOConfig,
           gcfg: GAILConfig, total_steps: int, gen: torch.Generator, progress=None) -> list[dict]:
     """GAIL with TRPO policy steps; returns one record per iteration."""
-    vf_opt = torch.optim.Adam(critic.parameters(), lr=tcfg.vf_lr)
+    vf_opt = trpo.critic_optimizer(critic, tcfg)
     d_opt = torch.optim.Adam(disc.parameters(), lr=gcfg.d_lr)
     tracker = trpo.EpisodeTracker(venv.n)
     obs = venv.reset()

@@ -25,6 +25,33 @@ CONV_KERNELS, CONV_SIZE, CONV_STRIDE = 10, 7, 4
 HIDDEN = (400, 300)
 
 
+class PatchConv2d(nn.Conv2d):
+    """``nn.Conv2d`` (no padding, dilation 1, one group) computed as patches @ kernel.
+
+    Same parameters and outputs as the oneDNN convolution. It exists for the backward pass: on
+    this CPU oneDNN takes ~7 ms for the weight gradient of the 10x7x7/4 convolution on 256 radar
+    images, against ~2 ms for taking the patches (a strided view, one copy) and one matmul. The
+    critic fit and the policy gradient each back-propagate through the convolution.
+    """
+
+    def __init__(self, in_channels: int, out_channels: int, kernel_size: int, stride: int):
+        super().__init__(in_channels, out_channels, kernel_size, stride)
+
+    def patches(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, C, H, W) -> (B, L, C*k*k): one row per output position, in the kernel's layout."""
+        (k, _), (s, _) = self.kernel_size, self.stride
+        cols = x.unfold(2, k, s).unfold(3, k, s)  # (B, C, oh, ow, k, k), a view
+        b, c, oh, ow = cols.shape[:4]
+        return cols.permute(0, 2, 3, 1, 4, 5).reshape(b, oh * ow, c * k * k)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        (k, _), (s, _) = self.kernel_size, self.stride
+        b, oh, ow = x.shape[0], (x.shape[2] - k) // s + 1, (x.shape[3] - k) // s + 1
+        p = self.patches(x)
+        out = torch.addmm(self.bias, p.reshape(b * oh * ow, -1), self.weight.reshape(self.out_channels, -1).T)
+        return out.view(b, oh * ow, self.out_channels).transpose(1, 2).reshape(b, self.out_channels, oh, ow)
+
+
 def conv_output_side(size: int) -> int:
     """Side of the feature map of the 7x7 stride-4 convolution on a ``size`` image (no padding)."""
     return (size - CONV_SIZE) // CONV_STRIDE + 1
@@ -45,7 +72,7 @@ class Trunk(nn.Module):
             self.n_pix = radar_size * radar_size
             if obs_dim < self.n_pix:
                 raise SetupError(f"observation has {obs_dim} features, fewer than the {radar_size}x{radar_size} image")
-            self.conv = nn.Sequential(nn.Conv2d(1, CONV_KERNELS, CONV_SIZE, CONV_STRIDE), nn.ReLU())
+            self.conv = nn.Sequential(PatchConv2d(1, CONV_KERNELS, CONV_SIZE, CONV_STRIDE), nn.ReLU())
             flat = CONV_KERNELS * conv_output_side(radar_size) ** 2
             in_dim = flat + obs_dim - self.n_pix + extra_dim
         else:

@@ -2,7 +2,7 @@
 
 One iteration: collect ``n_envs x n_steps`` transitions; GAE(gamma, lambda) advantages; the
 natural-gradient direction ``s = F^-1 g`` by conjugate gradient on Fisher-vector products (the
-Hessian of the mean KL, by double back-propagation); the largest step ``beta s`` with
+Hessian of the mean KL; :mod:`pipeline.usv.fisher`); the largest step ``beta s`` with
 ``1/2 beta^2 s^T F s = max_kl``; a backtracking line search that accepts the first candidate with a
 positive surrogate improvement and mean KL <= max_kl and otherwise restores the old parameters.
 The critic is fitted by Adam on the lambda-returns.
@@ -18,13 +18,14 @@ is given the best absorbing reward ``r_max = 0`` and a collision or leaving the 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import torch
 from torch import nn
 
-from pipeline.usv.env import END_GOAL, END_NONE
+from pipeline.usv.env import END_GOAL, END_NONE, SetupError
+from pipeline.usv.fisher import FISHER_FORMS, natural_direction
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +47,11 @@ class TRPOConfig:
     vf_batch: int = 256  # critic minibatch size
     log_std_init: float = -0.5  # initial log-std of the Gaussian policy (std 0.61 of the +-1 range)
     value_scale: float = 0.01  # critic predicts value * value_scale (keeps targets near unit size)
+    fisher_form: str = "auto"  # "auto": low-rank CG where the policy allows it; "generic": jvp/vjp products
+
+    def __post_init__(self):
+        if self.fisher_form not in FISHER_FORMS:
+            raise SetupError(f"usv.trpo.fisher_form='{self.fisher_form}' unknown; valid: {', '.join(FISHER_FORMS)}")
 
 
 class Rollout(NamedTuple):
@@ -134,26 +140,6 @@ def compute_gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray
     return adv, adv + values
 
 
-def conjugate_gradient(Avp: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor,
-                       iters: int = 10, tol: float = 1e-10) -> torch.Tensor:
-    """Solve ``A x = b`` for symmetric positive-definite ``A`` given only ``v -> A v``."""
-    x = torch.zeros_like(b)
-    r = b.clone()
-    p = b.clone()
-    rr = r @ r
-    for _ in range(iters):
-        Ap = Avp(p)
-        alpha = rr / (p @ Ap)
-        x += alpha * p
-        r -= alpha * Ap
-        rr_new = r @ r
-        if rr_new < tol:
-            break
-        p = r + (rr_new / rr) * p
-        rr = rr_new
-    return x
-
-
 def _flat(tensors) -> torch.Tensor:
     return torch.cat([t.reshape(-1) for t in tensors])
 
@@ -166,53 +152,22 @@ def _set_flat(params, flat: torch.Tensor) -> None:
         i += n
 
 
-def fisher_vector_product(actor: nn.Module, obs: torch.Tensor, damping: float):
-    """``v -> (F + damping I) v`` with ``F`` the Hessian of the mean KL at the current parameters.
-
-    At ``theta = theta_old`` that Hessian is the Gauss-Newton matrix ``J^T M J / B``: ``J`` the
-    Jacobian of the distribution parameters (mean and log-std, or logits) in the weights and ``M``
-    the Fisher metric of the distribution (``actor.fisher_metric``). ``J v`` is one forward-mode
-    pass and ``J^T w`` one reverse pass, which avoids the slow double back-propagation through
-    the convolution.
-    """
-    names = [k for k, p in actor.named_parameters() if p.requires_grad]
-    primals = tuple(p.detach() for k, p in actor.named_parameters() if p.requires_grad)
-
-    def f(*weights):
-        return torch.func.functional_call(actor, dict(zip(names, weights)), (obs,))
-
-    out, vjp_fn = torch.func.vjp(f, *primals)
-    out = out.detach()
-    shapes = [p.shape for p in primals]
-    sizes = [p.numel() for p in primals]
-
-    def fvp(v: torch.Tensor) -> torch.Tensor:
-        tangents = tuple(t.view(s) for t, s in zip(torch.split(v, sizes), shapes))
-        _, jv = torch.func.jvp(f, primals, tangents)
-        jtmjv = vjp_fn(actor.fisher_metric(out, jv) / obs.shape[0])
-        return _flat(jtmjv) + damping * v
-
-    return fvp
-
-
 def trpo_step(actor: nn.Module, obs: torch.Tensor, actions: torch.Tensor, advantages: torch.Tensor,
               cfg: TRPOConfig) -> dict:
     """One trust-region update of every parameter of ``actor`` (log-std included)."""
     params = [p for p in actor.parameters() if p.requires_grad]
-    with torch.no_grad():
-        old_dist = actor.dist(obs)
-        old_logp = old_dist.log_prob(actions)
+    out = actor(obs)  # one forward gives the old distribution and the surrogate's gradient
+    old_dist = actor.dist_from(out.detach())
+    old_logp = old_dist.log_prob(actions)
 
-    def surrogate_and_kl():
-        dist = actor.dist(obs)
+    def surrogate_and_kl(dist):
         ratio = torch.exp(dist.log_prob(actions) - old_logp)
         return (ratio * advantages).mean(), torch.distributions.kl_divergence(old_dist, dist).mean()
 
-    surr, _ = surrogate_and_kl()
+    surr, _ = surrogate_and_kl(actor.dist_from(out))
     g = _flat(torch.autograd.grad(surr, params))
-    fvp = fisher_vector_product(actor, obs[:: cfg.fisher_subsample], cfg.cg_damping)
-    s = conjugate_gradient(fvp, g, cfg.cg_iters)
-    shs = float(s @ fvp(s))
+    s, shs = natural_direction(actor, obs[:: cfg.fisher_subsample], g, cfg.cg_damping, cfg.cg_iters,
+                               cfg.fisher_form)
     old = _flat([p.data for p in params]).clone()
     info = {"accepted": False, "kl": 0.0, "improvement": 0.0, "backtracks": cfg.line_search_steps}
     if not np.isfinite(shs) or shs <= 0:
@@ -222,12 +177,17 @@ def trpo_step(actor: nn.Module, obs: torch.Tensor, actions: torch.Tensor, advant
     with torch.no_grad():
         for k in range(cfg.line_search_steps):
             _set_flat(params, old + (cfg.line_search_shrink ** k) * full_step)
-            new_surr, new_kl = surrogate_and_kl()
+            new_surr, new_kl = surrogate_and_kl(actor.dist(obs))
             improve = float(new_surr) - surr_old
             if float(new_kl) <= cfg.max_kl and improve > 0 and np.isfinite(improve):
                 return {"accepted": True, "kl": float(new_kl), "improvement": improve, "backtracks": k}
         _set_flat(params, old)  # no candidate passed: revert
     return info
+
+
+def critic_optimizer(critic: nn.Module, cfg: TRPOConfig) -> torch.optim.Optimizer:
+    """Adam for the critic; the fused kernel is one pass over the weights (same update rule)."""
+    return torch.optim.Adam(critic.parameters(), lr=cfg.vf_lr, fused=True)
 
 
 def fit_value(critic: nn.Module, opt: torch.optim.Optimizer, obs: torch.Tensor, targets: torch.Tensor,
@@ -277,7 +237,7 @@ def update(actor, critic, vf_opt, ro: Rollout, rewards: np.ndarray, terminal_val
 def learn(actor, critic, venv, cfg: TRPOConfig, total_steps: int, gen: torch.Generator,
           r_goal_abs: float, r_fail_abs: float, progress=None) -> list[dict]:
     """Pure RL on the env's reward; returns one record per iteration."""
-    vf_opt = torch.optim.Adam(critic.parameters(), lr=cfg.vf_lr)
+    vf_opt = critic_optimizer(critic, cfg)
     tracker = EpisodeTracker(venv.n)
     obs = venv.reset()
     log, steps = [], 0

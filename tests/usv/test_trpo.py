@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.usv import trpo
+from pipeline.usv import fisher, trpo
 from pipeline.usv.env import END_COLLISION, END_GOAL, END_NONE
 from pipeline.usv.policy import Actor
 
@@ -12,7 +12,7 @@ def test_conjugate_gradient_solves_random_spd_system():
     a = torch.randn(20, 20, generator=g, dtype=torch.float64)
     A = a @ a.T + 0.5 * torch.eye(20, dtype=torch.float64)
     b = torch.randn(20, generator=g, dtype=torch.float64)
-    x = trpo.conjugate_gradient(lambda v: A @ v, b, iters=60, tol=1e-20)
+    x = fisher.conjugate_gradient(lambda v: A @ v, b, iters=60, tol=1e-20)
     assert torch.allclose(x, torch.linalg.solve(A, b), atol=1e-8)
 
 
@@ -30,7 +30,7 @@ def test_fisher_vector_product_equals_kl_hessian(action_type):
     kl = torch.distributions.kl_divergence(old, actor.dist(obs)).mean()
     grad = torch.cat([t.reshape(-1) for t in torch.autograd.grad(kl, params, create_graph=True)])
     hv = torch.cat([t.reshape(-1) for t in torch.autograd.grad(grad @ v, params)])
-    fv = trpo.fisher_vector_product(actor, obs, damping=0.0)(v)
+    fv = fisher.fisher_vector_product(actor, obs, damping=0.0)(v)
     assert torch.allclose(fv, hv, atol=1e-9, rtol=1e-6)
 
 
