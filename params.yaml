@@ -172,6 +172,7 @@ usv:
     vf_batch: 256
     log_std_init: -0.5
     value_scale: 0.01
+    fisher_form: auto
   gail:
     reward_form: positive
     d_lr: 0.0003

@@ -50,6 +50,7 @@ trpo:                      # pipeline.usv.trpo.TRPOConfig
   vf_batch: 256
   log_std_init: -0.5
   value_scale: 0.01
+  fisher_form: auto        # auto: low-rank CG for Gaussian policies (exact, faster); generic: jvp/vjp products
 gail:                      # pipeline.usv.gail.GAILConfig
   reward_form: positive    # positive: -log(1-D); negative: log D; logit: log D - log(1-D)
   d_lr: 0.0003
