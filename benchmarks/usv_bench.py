@@ -5,8 +5,10 @@
 
 Both TRPOs get the radar Gaussian setup, the same network (conv 10x7x7/4 + ReLU, joined with the
 goal vector, FC 400-300 tanh; separate critic), 16 envs x 128 steps per iteration, CG 10 steps,
-Fisher subsampling 4, 3 critic epochs of 256-minibatches, max KL 0.01. Not a test: no timing is
-asserted anywhere. Runs on one thread.
+Fisher subsampling 4, 3 critic epochs of 256-minibatches, max KL 0.01. Ours runs twice: with the
+default low-rank CG (``fisher_form=auto``) and with jvp/vjp Fisher-vector products
+(``fisher_form=generic``, what a categorical policy uses). Not a test: no timing is asserted
+anywhere. Runs on one thread.
 """
 
 from __future__ import annotations
@@ -46,10 +48,10 @@ def bench_env(cfg: EnvConfig, seconds: float = 2.0) -> tuple[float, float]:
     return vec, n / (time.perf_counter() - t0)
 
 
-def bench_ours(cfg: EnvConfig, iters: int) -> dict:
+def bench_ours(cfg: EnvConfig, iters: int, fisher_form: str = "auto") -> dict:
     torch.manual_seed(0)
     actor, critic = Actor(cfg.obs_dim, cfg.radar_size, "gaussian"), Critic(cfg.obs_dim, cfg.radar_size)
-    tcfg = trpo.TRPOConfig(n_envs=N_ENVS, n_steps=N_STEPS)
+    tcfg = trpo.TRPOConfig(n_envs=N_ENVS, n_steps=N_STEPS, fisher_form=fisher_form)
     venv = USVVecEnv(cfg, N_ENVS, np.random.default_rng(0), RewardConfig())
     gen = torch.Generator().manual_seed(0)
     opt = trpo.critic_optimizer(critic, tcfg)
@@ -222,15 +224,16 @@ def main() -> None:
     cfg = EnvConfig(obs_kind="radar")
     vec, single = bench_env(cfg)
     ours = bench_ours(cfg, args.iters)
+    generic = bench_ours(cfg, args.iters, "generic")
     sb3 = bench_sb3(cfg, args.iters)
     print(f"env steps/s (radar {cfg.radar_size}x{cfg.radar_size}): numpy batch of {N_ENVS}: {vec:,.0f}; "
           f"single gymnasium env: {single:,.0f}")
-    print(f"{'':28s}{'ours':>12s}{'sb3-contrib':>14s}{'ratio':>8s}")
+    print(f"{'':28s}{'ours':>10s}{'ours generic':>14s}{'sb3-contrib':>13s}{'ours/sb3':>10s}{'generic/sb3':>13s}")
     for key, label in [("steps_per_s", "training steps/s (all in)"), ("collect_steps_per_s", "rollout steps/s"),
                        ("update_s", "update time / iteration (s)")]:
-        a, b = ours[key], sb3[key]
-        ratio = a / b if key != "update_s" else b / a
-        print(f"{label:28s}{a:12.2f}{b:14.2f}{ratio:7.1f}x")
+        a, g, b = ours[key], generic[key], sb3[key]
+        r1, r2 = (a / b, g / b) if key != "update_s" else (b / a, b / g)
+        print(f"{label:28s}{a:10.2f}{g:14.2f}{b:13.2f}{r1:9.1f}x{r2:12.1f}x")
     if args.pendulum:
         bench_pendulum(args.pendulum_steps)
 

@@ -2,7 +2,8 @@
 
 Modules, one job each: ``env`` (simulator, radar, hand-made reward), ``expert`` (scripted
 helmsman, :class:`~pipeline.usv.expert.Demonstrations`), ``policy`` (networks), ``trpo``,
-``gail``, ``evaluate`` (validation protocol, bootstrap), ``report`` (table and figure).
+``fisher`` (TRPO's conjugate-gradient direction), ``gail``, ``evaluate`` (validation protocol,
+bootstrap), ``report`` (table and figure).
 
 This module turns the ``usv`` section of ``params.yaml`` (a plain dict, already read by a stage)
 into the frozen configuration dataclasses, rejecting unknown or misspelt keys by name.
