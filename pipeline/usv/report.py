@@ -117,8 +117,9 @@ PANELS = [  # (title, source, setup, success wanted)
 ]
 
 
-def _pick(evaluation, source, setup, success):
-    """First episode (lowest seed, then start index) of the requested kind, or None."""
+def _pick(evaluation, source, setup, success, exclude=frozenset()):
+    """First episode (lowest seed, then start index) of the requested kind not in ``exclude``,
+    as ``(record, index, key)``; None if there is none."""
     if source == "expert":
         recs = [evaluation["expert"]]
     else:
@@ -126,21 +127,27 @@ def _pick(evaluation, source, setup, success):
                       key=lambda r: r["seed"])
     for rec in recs:
         for i, s in enumerate(rec["success"]):
-            if bool(s) == success:
-                return rec, i
+            key = (source, setup, rec.get("seed"), i)
+            if bool(s) == success and key not in exclude:
+                return rec, i, key
     return None
 
 
 def plot_paths(evaluation: dict[str, Any], path) -> None:
-    """Six panels of example paths; blue circle start, green X goal, red triangle pole."""
+    """Six panels of example paths; blue circle start, green X goal, red triangle pole.
+
+    A failure panel whose setup never failed shows another setup's IL failure, one not already
+    in an earlier panel, and says so in its title.
+    """
     fig, axes = plt.subplots(2, 3, figsize=(13, 8.5))
+    shown = set()
     for ax, (title, source, setup, success) in zip(axes.flat, PANELS):
         ax.set_title(title, fontsize=10)
         ax.set_aspect("equal")
-        picked = _pick(evaluation, source, setup, success)
+        picked = _pick(evaluation, source, setup, success, shown)
         if picked is None and source == "gail" and not success:  # show another setup's IL failure
             for other in evaluation["setups"]:
-                picked = _pick(evaluation, source, other, success)
+                picked = _pick(evaluation, source, other, success, shown)
                 if picked is not None:
                     ax.set_title(f"{title}: none recorded;\nshown: IL {other.replace('_', '-')}, failure", fontsize=9)
                     break
@@ -148,7 +155,8 @@ def plot_paths(evaluation: dict[str, Any], path) -> None:
             ax.text(0.5, 0.5, "no such episode recorded", ha="center", va="center", transform=ax.transAxes)
             ax.set_xticks([]), ax.set_yticks([])
             continue
-        rec, i = picked
+        rec, i, key = picked
+        shown.add(key)
         p = np.asarray(rec["paths"][i])
         g = np.asarray(rec["goal"][i])
         ax.plot(p[:, 0], p[:, 1], "-", color="0.25", lw=1.5)
@@ -158,7 +166,7 @@ def plot_paths(evaluation: dict[str, Any], path) -> None:
         t = np.linspace(0, 2 * np.pi, 100)
         ax.plot(10 * np.cos(t), 10 * np.sin(t), ":", color="tab:red", lw=0.8)
         ax.plot(g[0] + 10 * np.cos(t), g[1] + 10 * np.sin(t), ":", color="tab:green", lw=0.8)
-        ax.set_xlabel(f"x (m); {rec['end'][i]}, closest {rec['min_pole'][i]:.1f} m", fontsize=8)
+        ax.set_xlabel(f"x (m); ended: {rec['end'][i]}, closest approach {rec['min_pole'][i]:.1f} m", fontsize=8)
         pts = np.vstack([p, g[None], np.zeros((1, 2))])
         centre = (pts.max(0) + pts.min(0)) / 2
         half = (pts.max(0) - pts.min(0)).max() / 2 + 20.0  # a square window, 20 m margin

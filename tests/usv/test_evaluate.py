@@ -51,3 +51,20 @@ def test_bootstrap_interval():
     assert 0.30 <= lo <= 0.40 and 0.80 <= hi <= 0.87
     with pytest.raises(ValueError, match="seeds, episodes"):
         bootstrap_success(np.ones(5), rng)
+
+
+def test_path_figure_never_shows_one_episode_twice():
+    """A failure panel whose setup never failed borrows another setup's failure, not one shown."""
+    from pipeline.usv import report
+
+    def run(setup, successes):
+        return {"method": "gail", "setup": setup, "seed": 0, "success": successes}
+
+    evaluation = {"setups": ["gaussian_positional", "gaussian_radar"],
+                  "runs": [run("gaussian_positional", [True, False, False]), run("gaussian_radar", [True, True])]}
+    first = report._pick(evaluation, "gail", "gaussian_positional", False)
+    assert first[1] == 1
+    second = report._pick(evaluation, "gail", "gaussian_positional", False, {first[2]})
+    assert second[1] == 2
+    assert report._pick(evaluation, "gail", "gaussian_positional", False, {first[2], second[2]}) is None
+    assert report._pick(evaluation, "gail", "gaussian_radar", False) is None
