@@ -72,34 +72,41 @@ def bench_ours(cfg: EnvConfig, iters: int, fisher_form: str = "auto") -> dict:
             "collect_steps_per_s": steps / collect_t}
 
 
-def bench_sb3(cfg: EnvConfig, iters: int) -> dict:
+def sb3_trpo(venv, radar_size: int | None, tcfg: trpo.TRPOConfig, seed: int):
+    """sb3-contrib's TRPO with the study's networks and the settings of ``tcfg``."""
     import gymnasium as gym
     from sb3_contrib import TRPO
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    size = cfg.radar_size
 
     class RadarExtractor(BaseFeaturesExtractor):
         """The study's conv trunk front: image conv + ReLU, flattened, joined with the vector."""
 
         def __init__(self, space: gym.spaces.Box):
-            side = (size - 7) // 4 + 1
-            super().__init__(space, features_dim=10 * side * side + space.shape[0] - size * size)
+            side = (radar_size - 7) // 4 + 1
+            super().__init__(space, features_dim=10 * side * side + space.shape[0] - radar_size**2)
             self.conv = torch.nn.Sequential(torch.nn.Conv2d(1, 10, 7, 4), torch.nn.ReLU())
 
         def forward(self, obs):
-            img = obs[:, : size * size].reshape(-1, 1, size, size)
-            return torch.cat([self.conv(img).flatten(1), obs[:, size * size:]], dim=1)
+            img = obs[:, : radar_size**2].reshape(-1, 1, radar_size, radar_size)
+            return torch.cat([self.conv(img).flatten(1), obs[:, radar_size**2:]], dim=1)
+
+    extractor = {} if radar_size is None else {"features_extractor_class": RadarExtractor}
+    return TRPO("MlpPolicy", venv, n_steps=tcfg.n_steps, batch_size=tcfg.vf_batch, n_critic_updates=tcfg.vf_epochs,
+                cg_max_steps=tcfg.cg_iters, cg_damping=tcfg.cg_damping, target_kl=tcfg.max_kl,
+                sub_sampling_factor=tcfg.fisher_subsample, line_search_max_iter=tcfg.line_search_steps,
+                line_search_shrinking_factor=tcfg.line_search_shrink, gamma=tcfg.gamma, gae_lambda=tcfg.gae_lambda,
+                learning_rate=tcfg.vf_lr,
+                policy_kwargs=dict(**extractor, share_features_extractor=False, log_std_init=tcfg.log_std_init,
+                                   net_arch=dict(pi=[400, 300], vf=[400, 300]), activation_fn=torch.nn.Tanh),
+                seed=seed, verbose=0, device="cpu")
+
+
+def bench_sb3(cfg: EnvConfig, iters: int) -> dict:
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     venv = DummyVecEnv([lambda i=i: USVEnv(cfg) for i in range(N_ENVS)])
     venv.seed(0)
-    model = TRPO("MlpPolicy", venv, n_steps=N_STEPS, batch_size=256, n_critic_updates=3, cg_max_steps=10,
-                 target_kl=0.01, sub_sampling_factor=4, gamma=0.99, gae_lambda=0.95, learning_rate=1e-3,
-                 policy_kwargs=dict(features_extractor_class=RadarExtractor, share_features_extractor=False,
-                                    net_arch=dict(pi=[400, 300], vf=[400, 300]), activation_fn=torch.nn.Tanh,
-                                    log_std_init=-0.5),
-                 seed=0, verbose=0, device="cpu")
+    model = sb3_trpo(venv, cfg.radar_size, trpo.TRPOConfig(n_envs=N_ENVS, n_steps=N_STEPS), seed=0)
     train_time = [0.0]
     orig = model.train
 
