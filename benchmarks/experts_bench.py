@@ -19,7 +19,7 @@ from scipy.sparse.csgraph import shortest_path
 from pipeline.experts import compute_experts
 from pipeline.graph import distances_to, optimal_action_mask
 from pipeline.scenes.contract import Scene
-from pipeline.scenes.grid import grid_graph, grid_layout
+from pipeline.scenes.grid import grid_graph
 
 
 def grid_scene_graph(states: int, obstacle_fraction: float, seed: int) -> np.ndarray:

@@ -1,7 +1,5 @@
 """conf/ is the single source of truth: params.yaml is current, every option composes."""
 
-from pathlib import Path
-
 import pytest
 import yaml
 

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from pipeline.experts import compute_experts, summarise
-from pipeline.graph import unpack_mask
 from pipeline.scenes.contract import SceneError
 from pipeline.scenes.grid import make_grid_scene
 from pipeline.splits import Split, make_split

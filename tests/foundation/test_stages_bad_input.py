@@ -5,7 +5,6 @@ import pytest
 import torch
 
 from pipeline.params import ConfigError
-from pipeline.scenes.contract import write_scene
 from pipeline.scenes.grid import make_grid_scene
 from pipeline.splits import make_split
 from pipeline.stages import evaluate, scenes

@@ -1,6 +1,5 @@
 """A2C math against hand-computed numbers, the original's flags, and learning on a corridor."""
 
-import dataclasses
 import math
 
 import torch

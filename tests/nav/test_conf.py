@@ -4,7 +4,6 @@ config.yaml uses) into params keys schedules.<name> and train, and every schedul
 import shutil
 from pathlib import Path
 
-import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 

@@ -3,7 +3,7 @@
 import numpy as np
 import torch
 
-from pipeline.graph import distances_to, optimal_action_mask, pack_mask, unpack_mask
+from pipeline.graph import distances_to, optimal_action_mask, pack_mask
 from pipeline.nav.bc import BC, BCConfig, optimal_action_rate, optimal_set_loss
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset, write_bc_dataset
 from pipeline.nav.env import NavScene, SceneSet

@@ -1,6 +1,5 @@
 """The batched environment: lookups, blocked moves, rewards, history, resets, cap."""
 
-import numpy as np
 import torch
 
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet

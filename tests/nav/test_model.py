@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import torch
 
 from pipeline.nav.env import NavScene, SceneSet

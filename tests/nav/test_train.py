@@ -1,8 +1,5 @@
 """Schedules: bad input fails early; determinism; IL -> DRL carries the weights; resume == uninterrupted."""
 
-import dataclasses
-
-import numpy as np
 import pytest
 import torch
 
