@@ -134,3 +134,56 @@ def test_resume_ignores_checkpoint_of_other_config(tmp_path):
     other = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2, resume_path=ck)
     plain = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2)
     assert not other.resumed and same(weights(other.model), weights(plain.model))
+
+
+_KILLED_RUN = """
+import sys, torch
+torch.set_num_threads(1)
+from tests.nav.test_train import kill_schedule, tiny_cfg, tiny_setup
+from pipeline.nav.train import run_schedule
+ss, data = tiny_setup()
+run_schedule(kill_schedule(), ss, data, tiny_cfg(checkpoint_every_updates=1), seed=5, resume_path=sys.argv[1])
+"""
+
+
+def kill_schedule():
+    return sched([{"algorithm": "drl", "budget": {"frames": 6000}}, {"algorithm": "bc", "budget": {"frames": 800}},
+                  {"algorithm": "drl", "budget": {"frames": 2000}}])
+
+
+@pytest.fixture(scope="module")
+def uninterrupted_kill_schedule():
+    ss, data = tiny_setup()
+    return run_schedule(kill_schedule(), ss, data, tiny_cfg(checkpoint_every_updates=1), seed=5)
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.5])
+def test_resume_after_a_real_sigkill(tmp_path, delay_s, uninterrupted_kill_schedule):
+    """A training process killed by SIGKILL (no cleanup, possibly mid-write of a checkpoint) and
+    resumed in another process ends with the weights of an uninterrupted run."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    ck = tmp_path / "resume.pt"
+    root = Path(__file__).resolve().parents[2]
+    proc = subprocess.Popen([sys.executable, "-c", _KILLED_RUN, str(ck)], cwd=root)
+    try:
+        deadline = time.monotonic() + 120
+        while not ck.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(delay_s)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    if proc.returncode != -signal.SIGKILL:
+        pytest.fail(f"the training process ended before it was killed (rc {proc.returncode}); make it longer")
+    assert ck.exists()
+    ss, data = tiny_setup()
+    resumed = run_schedule(kill_schedule(), ss, data, tiny_cfg(checkpoint_every_updates=1), seed=5, resume_path=ck)
+    full = uninterrupted_kill_schedule
+    assert resumed.resumed
+    assert same(weights(resumed.model), weights(full.model))
+    assert [p["frames"] for p in resumed.phases] == [p["frames"] for p in full.phases]
