@@ -63,7 +63,8 @@ def conjugate_gradient(Avp: Callable[[torch.Tensor], torch.Tensor], b: torch.Ten
     return x
 
 
-def _flat(tensors) -> torch.Tensor:
+def flat(tensors) -> torch.Tensor:
+    """One vector of all ``tensors``, in order (the parameter-vector layout CG works in)."""
     return torch.cat([t.reshape(-1) for t in tensors])
 
 
@@ -84,7 +85,7 @@ def fisher_vector_product(actor: Actor, obs: torch.Tensor, damping: float):
         tangents = tuple(t.view(s) for t, s in zip(torch.split(v, sizes), shapes))
         _, jv = torch.func.jvp(f, primals, tangents)
         jtmjv = vjp_fn(actor.fisher_metric(out, jv) / obs.shape[0])
-        return _flat(jtmjv) + damping * v
+        return flat(jtmjv) + damping * v
 
     return fvp
 
@@ -140,11 +141,12 @@ def low_rank_applies(actor: Actor) -> bool:
     """Gaussian head, state-independent log-std, every other trainable weight in a supported layer."""
     if actor.action_type != "gaussian":
         return False
-    covered = {id(actor.log_std)}
+    covered = [actor.log_std]
     for m in actor.modules():
         if isinstance(m, (nn.Linear, PatchConv2d)):
-            covered.update(id(p) for p in m.parameters(recurse=False))
-    return all(id(p) in covered for p in actor.parameters() if p.requires_grad)
+            covered.extend(m.parameters(recurse=False))
+    ids = {id(p) for p in covered}
+    return all(p.requires_grad for p in covered) and all(id(p) in ids for p in actor.parameters())
 
 
 def _mean_rows(actor: Actor, obs: torch.Tensor) -> tuple[list, torch.Tensor]:
@@ -213,7 +215,7 @@ def low_rank_direction(actor: Actor, obs: torch.Tensor, g: torch.Tensor, damping
         for p, t in zip(layer.params, layer.combine(w[:n])):
             step[index[id(p)]] += t
     step[index[id(actor.log_std)]] += w[n]
-    return float(x[0]) * g + _flat(step), shs
+    return float(x[0]) * g + flat(step), shs
 
 
 def natural_direction(actor: Actor, obs: torch.Tensor, g: torch.Tensor, damping: float, iters: int,

@@ -25,7 +25,7 @@ import torch
 from torch import nn
 
 from pipeline.usv.env import END_GOAL, END_NONE, SetupError
-from pipeline.usv.fisher import FISHER_FORMS, natural_direction
+from pipeline.usv.fisher import FISHER_FORMS, flat, natural_direction
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,15 +140,11 @@ def compute_gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray
     return adv, adv + values
 
 
-def _flat(tensors) -> torch.Tensor:
-    return torch.cat([t.reshape(-1) for t in tensors])
-
-
-def _set_flat(params, flat: torch.Tensor) -> None:
+def _set_flat(params, vector: torch.Tensor) -> None:
     i = 0
     for p in params:
         n = p.numel()
-        p.data.copy_(flat[i:i + n].view_as(p))
+        p.data.copy_(vector[i:i + n].view_as(p))
         i += n
 
 
@@ -165,10 +161,10 @@ def trpo_step(actor: nn.Module, obs: torch.Tensor, actions: torch.Tensor, advant
         return (ratio * advantages).mean(), torch.distributions.kl_divergence(old_dist, dist).mean()
 
     surr, _ = surrogate_and_kl(actor.dist_from(out))
-    g = _flat(torch.autograd.grad(surr, params))
+    g = flat(torch.autograd.grad(surr, params))
     s, shs = natural_direction(actor, obs[:: cfg.fisher_subsample], g, cfg.cg_damping, cfg.cg_iters,
                                cfg.fisher_form)
-    old = _flat([p.data for p in params]).clone()
+    old = flat([p.data for p in params]).clone()
     info = {"accepted": False, "kl": 0.0, "improvement": 0.0, "backtracks": cfg.line_search_steps}
     if not np.isfinite(shs) or shs <= 0:
         return info
