@@ -19,6 +19,7 @@ from tqdm import tqdm
 from pipeline import usv as usvlib
 from pipeline.io import atomic_path, write_json
 from pipeline.params import get, load_params
+from pipeline.stages.common import set_threads
 from pipeline.stages.usv_demos import OUT_DIR as DEMO_DIR, demo_path
 from pipeline.usv import gail, trpo
 from pipeline.usv.env import METHODS, SetupError, USVVecEnv, parse_setup
@@ -95,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out-root", default=str(MODEL_ROOT))
     args = parser.parse_args(argv)
     usv = get(load_params(args.params), "usv", source=args.params)
-    torch.set_num_threads(int(get(usv, "train.torch_threads", source=f"{args.params}: usv")))
+    set_threads(int(get(usv, "train.torch_threads", source=f"{args.params}: usv")))
     out = model_dir(args.out_root, args.setup, args.method, args.seed)
     res = run(args.setup, args.method, args.seed, usv, args.demos, out)
     last = res["log"][-1]
