@@ -81,14 +81,12 @@ def train_sb3(setup: str, seed: int, usv: dict, absorbing: bool) -> tuple[float,
     env_cfg, reward_cfg, tcfg = usvlib.env_config(usv, obs_kind), usvlib.reward_config(usv), usvlib.trpo_config(usv)
     radar = env_cfg.radar_size if obs_kind == "radar" else None
 
-    def make(i: int):
-        def build():
-            unit = np.ones(1, dtype=np.float32)
-            env = gym.wrappers.RescaleAction(USVEnv(env_cfg, reward=reward_cfg), -unit, unit)
-            return AbsorbingEnds(env, tcfg.gamma, reward_cfg.r_max, reward_cfg.r_min) if absorbing else env
-        return build
+    def build():
+        unit = np.ones(1, dtype=np.float32)
+        env = gym.wrappers.RescaleAction(USVEnv(env_cfg, reward=reward_cfg), -unit, unit)
+        return AbsorbingEnds(env, tcfg.gamma, reward_cfg.r_max, reward_cfg.r_min) if absorbing else env
 
-    venv = DummyVecEnv([make(i) for i in range(tcfg.n_envs)])
+    venv = DummyVecEnv([build] * tcfg.n_envs)
     venv.seed(seed)
     model = sb3_trpo(venv, radar, tcfg, seed)
     t0 = time.perf_counter()

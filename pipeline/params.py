@@ -43,6 +43,13 @@ def get(params: dict[str, Any], dotted: str, *, source: str = "params.yaml") -> 
     return node
 
 
+def reject_unknown_keys(given, valid, *, where: str) -> None:
+    """Fail on the first key of ``given`` that is not in ``valid``; the error lists the valid keys."""
+    unknown = sorted(set(given) - set(valid))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key '{unknown[0]}'; valid: {', '.join(sorted(valid))}")
+
+
 def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:
     """Check that ``value`` is one of ``valid``; the error lists the valid names."""
     names = sorted(valid)

@@ -21,7 +21,7 @@ from typing import Any, Mapping, Sequence
 from pipeline.nav.a2c import A2CConfig, RMSPropConfig
 from pipeline.nav.bc import BCConfig
 from pipeline.nav.env import EnvConfig
-from pipeline.params import ConfigError
+from pipeline.params import ConfigError, reject_unknown_keys
 
 ALGORITHMS = {"drl": "drl", "a2c": "drl", "bc": "bc", "il": "bc"}
 BUDGET_KINDS = ("frames", "units", "seconds")
@@ -50,9 +50,7 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
     where = f"schedules.{name}"
     if not isinstance(cfg, Mapping):
         raise ConfigError(f"{where}: expected a mapping with 'phases', got {type(cfg).__name__}")
-    unknown = set(cfg) - {"phases", "scenes"}
-    if unknown:
-        raise ConfigError(f"{where}: unknown key '{sorted(unknown)[0]}'; valid: phases, scenes")
+    reject_unknown_keys(cfg, ("phases", "scenes"), where=where)
     phases_cfg = cfg.get("phases")
     if not isinstance(phases_cfg, Sequence) or isinstance(phases_cfg, str) or not phases_cfg:
         raise ConfigError(f"{where}.phases: expected a non-empty list of {{algorithm, budget}}")
@@ -61,9 +59,7 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
         at = f"{where}.phases[{i}]"
         if not isinstance(ph, Mapping):
             raise ConfigError(f"{at}: expected a mapping {{algorithm, budget}}, got {ph!r}")
-        extra = set(ph) - {"algorithm", "budget"}
-        if extra:
-            raise ConfigError(f"{at}: unknown key '{sorted(extra)[0]}'; valid: algorithm, budget")
+        reject_unknown_keys(ph, ("algorithm", "budget"), where=at)
         algo = ph.get("algorithm")
         if algo not in ALGORITHMS:
             raise ConfigError(f"{at}.algorithm: unknown algorithm {algo!r}; valid: {', '.join(sorted(ALGORITHMS))}")
@@ -121,9 +117,7 @@ class TrainConfig:
 def _build(cls: type, data: Mapping[str, Any] | None, where: str) -> Any:
     data = dict(data or {})
     fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = set(data) - set(fields)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key '{sorted(unknown)[0]}'; valid: {', '.join(sorted(fields))}")
+    reject_unknown_keys(data, fields, where=where)
     kw = {}
     for name, value in data.items():
         default = fields[name].default

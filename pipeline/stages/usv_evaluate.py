@@ -15,9 +15,8 @@ import numpy as np
 
 from pipeline import usv as usvlib
 from pipeline.io import write_json
-from pipeline.params import get, load_params
-from pipeline.stages.common import set_threads
-from pipeline.stages.usv_train import MODEL_ROOT, load_actor, model_dir
+from pipeline.params import get
+from pipeline.stages.usv_train import MODEL_ROOT, load_actor, load_usv, model_dir
 from pipeline.usv.env import METHODS, SetupError, parse_setup
 from pipeline.usv.evaluate import evaluate_expert, evaluate_policy
 
@@ -61,8 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--models", default=str(MODEL_ROOT))
     parser.add_argument("--out", default=str(OUT))
     args = parser.parse_args(argv)
-    usv = get(load_params(args.params), "usv", source=args.params)
-    set_threads(int(get(usv, "train.torch_threads", source=f"{args.params}: usv")))
+    usv = load_usv(args.params)
     res = run(usv, args.models, args.out)
     for r in res["runs"]:
         print(f"{r['setup']:24s} {r['method']:5s} seed {r['seed']}: {np.mean(r['success']) * 100:5.1f} %")

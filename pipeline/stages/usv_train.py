@@ -29,6 +29,13 @@ from pipeline.usv.policy import Actor, Critic, Discriminator
 MODEL_ROOT = Path("models/usv")
 
 
+def load_usv(params_path: str | Path) -> dict[str, Any]:
+    """The ``usv`` section of ``params_path``, with torch pinned to ``usv.train.torch_threads``."""
+    usv = get(load_params(params_path), "usv", source=str(params_path))
+    set_threads(int(get(usv, "train.torch_threads", source=f"{params_path}: usv")))
+    return usv
+
+
 def model_dir(root: str | Path, setup: str, method: str, seed: int) -> Path:
     return Path(root) / f"{setup}-{method}-{seed}"
 
@@ -95,8 +102,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--demos", default=str(DEMO_DIR))
     parser.add_argument("--out-root", default=str(MODEL_ROOT))
     args = parser.parse_args(argv)
-    usv = get(load_params(args.params), "usv", source=args.params)
-    set_threads(int(get(usv, "train.torch_threads", source=f"{args.params}: usv")))
+    usv = load_usv(args.params)
     out = model_dir(args.out_root, args.setup, args.method, args.seed)
     res = run(args.setup, args.method, args.seed, usv, args.demos, out)
     last = res["log"][-1]
