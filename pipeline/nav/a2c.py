@@ -2,10 +2,13 @@
 
 Zhu's A3C runs one thread per (scene, target); each collects ``t_max = 5`` steps and applies
 one update. Here all B agents (many per scene, each with its own training target, redrawn at
-every reset) step together and one update uses all ``B x t_max`` frames, so the first layer's
-per-state tables (see :mod:`pipeline.nav.model`) are computed once per update and shared by the
-rollout's forward passes *and* the loss: the rollout keeps its autograd graph, there is no
-second forward.
+every reset) step together and one update uses all ``B x t_max`` frames. The agents act without
+autograd; then one forward and backward over the rollout's frames gives the loss's gradient. The
+first layer is computed either once per update as per-state tables (see
+:mod:`pipeline.nav.model`), shared by the acting passes and the loss, or, when an update has fewer
+frames than the scenes have states, only for the (state, slot) pairs the frames contain
+(``first_layer``). Only the fusion layer and the heads are computed twice, which costs far less
+than one dense scatter of the first layer's gradient per step.
 
 Per update, for agent b and step t (frames are env steps: ``B`` per step, never updates)::
 
@@ -24,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Iterable, Sequence
 
 import torch
 from torch import nn
@@ -50,7 +53,10 @@ class RMSPropConfig:
 @dataclass(frozen=True)
 class A2CConfig:
     num_envs_per_scene: int = 200
-    """agents per scene stepping together (B = scenes x this)"""
+    """agents per scene stepping together (the least per scene when ``envs_per_state`` is set)"""
+    envs_per_state: float = 0.0
+    """if > 0, a scene of N states gets max(num_envs_per_scene, ceil(envs_per_state x N)) agents, so
+    large scenes, where goal-reaching episodes are rarer, get more agents (0: the same count for all)"""
     t_max: int = 5
     """rollout length per update (original 5)"""
     gamma: float = 0.99
@@ -66,7 +72,22 @@ class A2CConfig:
     clip_reward: bool = True
     """clip training rewards to [-1, 1] (original); logged returns are never clipped"""
     grad_clip_norm: float = 40.0
-    """global gradient-norm clip (original 40); 0 disables"""
+    """gradient-norm clip (original 40); 0 disables"""
+    grad_clip: str = "global"
+    """'global': one norm over all parameters; 'per_variable': each tensor clipped on its own
+    (the original's tf.clip_by_norm per variable)"""
+    loss_reduction: str = "agent_mean"
+    """'agent_mean': sum over t, mean over agents (one A3C worker's gradient scale);
+    'frame_mean': mean over all B x t_max frames"""
+    optimizer: str = "rmsprop"
+    """'rmsprop' (the RMSProp below, original or torch-style by its flags) or 'adam' (torch Adam)"""
+    adam_eps: float = 1e-8
+    """Adam's epsilon (added outside the root)"""
+    first_layer: str = "auto"
+    """how an update computes the siamese layer: 'tables' (per state, one pass shared by rollout and
+    loss), 'frames' (per distinct (state, slot) of the rollout: a no-grad rollout, then one forward
+    and backward over its frames), or 'auto': 'frames' when an update has fewer frames than the
+    scenes have states, where the tables compute rows no frame uses"""
     rmsprop: RMSPropConfig = RMSPropConfig()
 
 
@@ -102,6 +123,51 @@ class ZhuRMSProp(torch.optim.Optimizer):
 
 
 # -- the math, as pure functions ---------------------------------------------------------------
+LOSS_REDUCTIONS = ("agent_mean", "frame_mean")
+GRAD_CLIPS = ("global", "per_variable")
+OPTIMIZERS = ("rmsprop", "adam")
+FIRST_LAYERS = ("auto", "tables", "frames")
+
+
+def clip_gradients(params: Iterable[nn.Parameter], max_norm: float, mode: str) -> float:
+    """Clip gradients to ``max_norm`` in place; return the global norm before clipping.
+    ``per_variable`` scales each tensor whose own norm exceeds ``max_norm`` (tf.clip_by_norm)."""
+    params = [p for p in params if p.grad is not None]
+    if mode == "global":
+        return float(nn.utils.clip_grad_norm_(params, max_norm))
+    if mode != "per_variable":
+        raise ValueError(f"train.drl.grad_clip: {mode!r}; valid: {', '.join(GRAD_CLIPS)}")
+    norms = torch.stack([p.grad.detach().norm() for p in params])
+    for p, n in zip(params, norms):
+        if n > max_norm:
+            p.grad.mul_(max_norm / n)
+    return float(norms.pow(2).sum().sqrt())
+
+
+def agents_per_scene(cfg: A2CConfig, sizes: Sequence[int]) -> list[int]:
+    """Agents of each scene of ``sizes`` states (see ``A2CConfig.envs_per_state``)."""
+    if cfg.envs_per_state > 0:
+        return [max(cfg.num_envs_per_scene, math.ceil(cfg.envs_per_state * n)) for n in sizes]
+    return [cfg.num_envs_per_scene] * len(sizes)
+
+
+def make_optimizer(params: Iterable[nn.Parameter], name: str, rmsprop: RMSPropConfig, adam_eps: float,
+                   where: str) -> torch.optim.Optimizer:
+    if name == "rmsprop":
+        return ZhuRMSProp(params, rmsprop)
+    if name == "adam":
+        return torch.optim.Adam(params, lr=0.0, eps=adam_eps)
+    raise ValueError(f"{where}.optimizer: {name!r}; valid: {', '.join(OPTIMIZERS)}")
+
+
+def optimizer_step(opt: torch.optim.Optimizer, lr: float) -> None:
+    """One step at learning rate ``lr`` for either optimizer kind."""
+    if isinstance(opt, ZhuRMSProp):
+        opt.step(lr)
+    else:
+        for group in opt.param_groups:
+            group["lr"] = lr
+        opt.step()
 def nstep_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
     """(T, B) n-step returns; ``dones[t]`` cuts the return after step t (no bootstrap past it)."""
     out = torch.empty_like(rewards)
@@ -114,12 +180,16 @@ def nstep_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.T
 
 
 def a2c_loss(logp_action: torch.Tensor, entropy: torch.Tensor, values: torch.Tensor, returns: torch.Tensor,
-             beta: float, value_coef: float) -> tuple[torch.Tensor, dict[str, float]]:
-    """Loss of (T, B) tensors: per-agent sums over t, averaged over agents (module docstring)."""
+             beta: float, value_coef: float, reduction: str = "agent_mean") -> tuple[torch.Tensor, dict[str, float]]:
+    """Loss of (T, B) tensors: per-agent sums over t averaged over agents (``agent_mean``, module
+    docstring), or the mean over all frames (``frame_mean``, i.e. the former divided by T)."""
     adv = returns - values.detach()
-    policy = -(logp_action * adv).sum(0).mean()
-    value = (returns - values).pow(2).sum(0).mean()
-    ent = entropy.sum(0).mean()
+    scale = 1.0 / logp_action.shape[0] if reduction == "frame_mean" else 1.0
+    if reduction not in LOSS_REDUCTIONS:
+        raise ValueError(f"train.drl.loss_reduction: {reduction!r}; valid: {', '.join(LOSS_REDUCTIONS)}")
+    policy = -(logp_action * adv).sum(0).mean() * scale
+    value = (returns - values).pow(2).sum(0).mean() * scale
+    ent = entropy.sum(0).mean() * scale
     loss = policy + value_coef * value - beta * ent
     return loss, {"policy_loss": float(policy.detach()), "value_loss": float(value.detach()),
                   "entropy": float(entropy.detach().mean()), "advantage": float(adv.mean())}
@@ -142,9 +212,15 @@ class A2C:
     def __init__(self, model: SiameseActorCritic, scenes: SceneSet, cfg: A2CConfig, env_cfg: EnvConfig,
                  generator: torch.Generator) -> None:
         self.model, self.scenes, self.cfg, self.gen = model, scenes, cfg, generator
-        self.env = NavEnv(scenes, cfg.num_envs_per_scene, env_cfg, generator)
+        self.env = NavEnv(scenes, agents_per_scene(cfg, [int(n) for n in scenes.sizes]), env_cfg, generator)
         self.groups = contiguous_groups(self.env.scene)
-        self.opt = ZhuRMSProp(model.parameters(), cfg.rmsprop)
+        self.opt = make_optimizer(model.parameters(), cfg.optimizer, cfg.rmsprop, cfg.adam_eps, "train.drl")
+        if cfg.first_layer not in FIRST_LAYERS:
+            raise ValueError(f"train.drl.first_layer: {cfg.first_layer!r}; valid: {', '.join(FIRST_LAYERS)}")
+        mode = cfg.first_layer
+        if mode == "auto":
+            mode = "frames" if self.frames_per_update < scenes.num_states else "tables"
+        self.first_layer = mode
 
     @property
     def frames_per_update(self) -> int:
@@ -153,39 +229,62 @@ class A2C:
     def update(self, lr: float) -> dict[str, Any]:
         """Collect ``t_max`` steps of all agents, apply one update; return its statistics."""
         cfg, model, env = self.cfg, self.model, self.env
-        tables = model.tables(self.scenes.features)
-        logps, ents, values, rewards, dones = [], [], [], [], []
         episodes: dict[str, list] = {"length": [], "return": [], "reached": []}
-        for _ in range(cfg.t_max):
-            z = model.trunk(tables, env.history, env.target.clone())  # resets write targets in place
-            logits, v = model.heads_forward(z, self.groups)
-            logp = torch.log_softmax(logits, dim=1)
-            probs = logp.exp()
-            a = sample_actions(probs.detach(), self.gen)
-            logps.append(logp.gather(1, a[:, None]).squeeze(1))
-            ents.append(-(probs * logp).sum(1))
-            values.append(v)
+        rewards: list[torch.Tensor] = []
+        dones: list[torch.Tensor] = []
+
+        def step(a: torch.Tensor) -> None:
             r, d, info = env.step(a)
             rewards.append(r.clamp(-1.0, 1.0) if cfg.clip_reward else r)
             dones.append(d)
             if info:
                 for k in episodes:
                     episodes[k] += info[k].tolist()
-        with torch.no_grad():
-            z = model.trunk(tables.detach(), env.history, env.target)
-            _, boot = model.heads_forward(z, self.groups)
+
+        # Act without autograd, then one forward + backward over all t_max x B frames of the
+        # rollout (one scatter of the first layer's gradient per update, not one per step).
+        feats, hists, tgts, acts = self.scenes.features, [], [], []
+        with model.precision():
+            tables = model.tables(feats) if self.first_layer == "tables" else None
+
+        def trunk(history: torch.Tensor, target: torch.Tensor, grad: bool) -> torch.Tensor:
+            if tables is not None:
+                return model.trunk(tables if grad else tables.detach(), history, target)
+            return model.trunk_sparse(feats, history, target)  # only the (state, slot) pairs present
+
+        with torch.no_grad(), model.precision():
+            for _ in range(cfg.t_max):
+                hists.append(env.history.clone())
+                tgts.append(env.target.clone())
+                logits, _ = model.heads_forward(trunk(env.history, env.target, False), self.groups)
+                a = sample_actions(torch.softmax(logits.float(), dim=1), self.gen)
+                acts.append(a)
+                step(a)
+            _, boot = model.heads_forward(trunk(env.history, env.target, False), self.groups)
+        t, b = cfg.t_max, env.num_envs
+        # agent-major order keeps each scene's frames contiguous for its head
+        hist = torch.stack(hists).transpose(0, 1).reshape(b * t, -1)
+        tgt = torch.stack(tgts).t().reshape(-1)
+        groups = [(sc, slice(sl.start * t, sl.stop * t)) for sc, sl in self.groups]
+        with model.precision():
+            logits, v = model.heads_forward(trunk(hist, tgt, True), groups)
+        logits, v, boot = logits.float(), v.float(), boot.float()
+        logp = torch.log_softmax(logits, dim=1)
+        a = torch.stack(acts).t().reshape(-1)
+        logp_a = logp.gather(1, a[:, None]).squeeze(1).view(b, t).t()
+        entropy = (-(logp.exp() * logp).sum(1)).view(b, t).t()
+        value = v.view(b, t).t()
         returns = nstep_returns(torch.stack(rewards), torch.stack(dones), boot, cfg.gamma)
         self.last_rollout = {"rewards": torch.stack(rewards), "dones": torch.stack(dones), "returns": returns,
                              "bootstrap": boot}
-        loss, parts = a2c_loss(torch.stack(logps), torch.stack(ents), torch.stack(values), returns,
-                               cfg.entropy_beta, cfg.value_coef)
+        loss, parts = a2c_loss(logp_a, entropy, value, returns, cfg.entropy_beta, cfg.value_coef, cfg.loss_reduction)
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip_norm > 0:
-            gnorm = float(nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip_norm))
+            gnorm = clip_gradients(model.parameters(), cfg.grad_clip_norm, cfg.grad_clip)
         else:
             gnorm = float(math.nan)
-        self.opt.step(lr)
+        optimizer_step(self.opt, lr)
         return {"frames": self.frames_per_update, "loss": float(loss.detach()), "grad_norm": gnorm, "lr": lr,
                 "episodes": episodes, **parts}
 

@@ -25,7 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.a2c import RMSPropConfig, ZhuRMSProp
+from pipeline.nav.a2c import RMSPropConfig, make_optimizer, optimizer_step
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
@@ -74,12 +74,7 @@ class BC:
             self.hist.append(torch.from_numpy(d.history.astype(np.int64) + off))
             self.target.append(torch.from_numpy(d.target.astype(np.int64) + off))
             self.optimal.append(bits_to_mask(torch.from_numpy(d.optimal)))
-        if cfg.optimizer == "rmsprop":
-            self.opt: torch.optim.Optimizer = ZhuRMSProp(model.parameters(), cfg.rmsprop)
-        elif cfg.optimizer == "adam":
-            self.opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
-        else:
-            raise ValueError(f"unknown BC optimizer {cfg.optimizer!r}; valid: adam, rmsprop")
+        self.opt = make_optimizer(model.parameters(), cfg.optimizer, cfg.rmsprop, 1e-8, "train.bc")
         self.plan: np.ndarray = np.zeros((0, 3), np.int64)  # rows (scene, start, stop) into perms
         self.perms: list[np.ndarray] = []
         self.pos = 0
@@ -101,19 +96,15 @@ class BC:
         self.pos += 1
         idx = torch.from_numpy(self.perms[scene][start:stop])
         hist, tgt, opt = self.hist[scene][idx], self.target[scene][idx], self.optimal[scene][idx]
-        z = self.model.trunk_sparse(self.scenes.features, hist, tgt)
-        logits, _ = self.model.heads[scene](z)
+        with self.model.precision():
+            logits, _ = self.model.heads[scene](self.model.trunk_sparse(self.scenes.features, hist, tgt))
+        logits = logits.float()
         loss = optimal_set_loss(logits, opt)
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if self.cfg.grad_clip_norm > 0:
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.grad_clip_norm)
-        if isinstance(self.opt, ZhuRMSProp):
-            self.opt.step(lr)
-        else:
-            for group in self.opt.param_groups:
-                group["lr"] = lr
-            self.opt.step()
+        optimizer_step(self.opt, lr)
         acc = float(opt.gather(1, logits.argmax(1, keepdim=True)).float().mean())
         return {"frames": stop - start, "loss": float(loss.detach()), "accuracy": acc, "lr": lr, "epoch": self.epoch}
 

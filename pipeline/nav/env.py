@@ -128,14 +128,19 @@ class EnvConfig:
 
 
 class NavEnv:
-    """``num_envs_per_scene`` agents per scene, stepped together."""
+    """``num_envs_per_scene`` agents per scene (one count for all, or one per scene), stepped together."""
 
-    def __init__(self, scenes: SceneSet, num_envs_per_scene: int, config: EnvConfig,
+    def __init__(self, scenes: SceneSet, num_envs_per_scene: int | Sequence[int], config: EnvConfig,
                  generator: torch.Generator) -> None:
         self.scenes, self.cfg, self.gen = scenes, config, generator
         s = len(scenes.scenes)
-        self.num_envs = s * int(num_envs_per_scene)
-        self.scene = torch.arange(s).repeat_interleave(int(num_envs_per_scene))
+        counts = [int(num_envs_per_scene)] * s if isinstance(num_envs_per_scene, (int, np.integer)) \
+            else [int(c) for c in num_envs_per_scene]
+        if len(counts) != s or min(counts) < 1:
+            raise ValueError(f"agents per scene: need {s} counts >= 1, got {counts}")
+        self.counts = counts
+        self.num_envs = sum(counts)
+        self.scene = torch.arange(s).repeat_interleave(torch.tensor(counts))
         b = self.num_envs
         self.pair = torch.zeros(b, dtype=torch.int64)
         self.target = torch.zeros(b, dtype=torch.int64)

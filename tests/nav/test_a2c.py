@@ -4,7 +4,8 @@ import math
 
 import torch
 
-from pipeline.nav.a2c import A2C, A2CConfig, RMSPropConfig, ZhuRMSProp, a2c_loss, linear_lr, nstep_returns
+from pipeline.nav.a2c import (A2C, A2CConfig, RMSPropConfig, ZhuRMSProp, a2c_loss, clip_gradients, linear_lr,
+                              make_optimizer, nstep_returns, optimizer_step)
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
 from pipeline.nav.model import SiameseActorCritic
 from tests.nav.conftest import corridor_scene
@@ -32,6 +33,51 @@ def test_a2c_loss_and_advantages_by_hand():
     assert math.isclose(float(loss.detach()), -math.log(2) / 2 + 0.5 - 0.01 * 1.5, rel_tol=1e-6)
     loss.backward()  # d/dV 0.5 * mean_b (R - V)^2 * 2 ... = value_coef * 2 (V - R) / B
     assert torch.allclose(values.grad, torch.tensor([[-0.5, 0.5]]))
+
+
+def test_frame_mean_reduction_divides_by_t_max():
+    # two steps, one agent: agent_mean sums over t, frame_mean averages over the 2 frames
+    logp = torch.log(torch.tensor([[0.5], [0.25]]))
+    ent = torch.tensor([[1.0], [2.0]])
+    values = torch.tensor([[1.0], [3.0]])
+    returns = torch.tensor([[2.0], [2.0]])
+    _, a = a2c_loss(logp, ent, values, returns, beta=0.01, value_coef=0.25, reduction="agent_mean")
+    loss, f = a2c_loss(logp, ent, values, returns, beta=0.01, value_coef=0.25, reduction="frame_mean")
+    # policy: -(log .5 * 1 + log .25 * -1) = -log 2 summed; value: 1 + 1 summed
+    assert math.isclose(a["policy_loss"], -math.log(2), rel_tol=1e-6) and math.isclose(a["value_loss"], 2.0)
+    assert math.isclose(f["policy_loss"], -math.log(2) / 2, rel_tol=1e-6) and math.isclose(f["value_loss"], 1.0)
+    assert math.isclose(float(loss), -math.log(2) / 2 + 0.25 * 1.0 - 0.01 * 1.5, rel_tol=1e-6)
+
+
+def test_zhu_value_loss_is_quarter_sum_of_squares():
+    # Zhu: value_loss = 0.5 * tf.nn.l2_loss(R - V) = 0.5 * sum((R - V)^2) / 2; our term is value_coef * sum
+    values = torch.tensor([[1.0], [4.0]])
+    returns = torch.tensor([[3.0], [1.0]])
+    zero = torch.zeros(2, 1)
+    loss, _ = a2c_loss(zero, zero, values, returns, beta=0.0, value_coef=0.25)
+    assert math.isclose(float(loss), 0.5 * (2.0 ** 2 + 3.0 ** 2) / 2, rel_tol=1e-6)
+
+
+def test_per_variable_clip_scales_each_tensor_alone():
+    a = torch.nn.Parameter(torch.zeros(2))
+    b = torch.nn.Parameter(torch.zeros(1))
+    a.grad = torch.tensor([30.0, 40.0])  # norm 50 > 40: scaled to 40
+    b.grad = torch.tensor([30.0])        # norm 30: unchanged
+    norm = clip_gradients([a, b], 40.0, "per_variable")
+    assert math.isclose(norm, math.sqrt(50.0 ** 2 + 30.0 ** 2), rel_tol=1e-6)
+    assert torch.allclose(a.grad, torch.tensor([24.0, 32.0])) and torch.allclose(b.grad, torch.tensor([30.0]))
+    a.grad, b.grad = torch.tensor([30.0, 40.0]), torch.tensor([30.0])
+    clip_gradients([a, b], 40.0, "global")  # one norm sqrt(3400) ~ 58.3 for both
+    scale = 40.0 / math.sqrt(3400.0)
+    assert torch.allclose(a.grad, torch.tensor([30.0, 40.0]) * scale) and torch.allclose(b.grad, torch.tensor([30.0]) * scale)
+
+
+def test_adam_first_step_moves_by_lr():
+    p = torch.nn.Parameter(torch.tensor([1.0]))
+    p.grad = torch.tensor([0.5])
+    opt = make_optimizer([p], "adam", RMSPropConfig(), 1e-8, "train.drl")
+    optimizer_step(opt, 0.01)  # bias-corrected Adam: first step is lr * sign(g)
+    assert math.isclose(float(p.detach()), 0.99, rel_tol=1e-6)
 
 
 def test_zhu_rmsprop_one_step_by_hand():
@@ -103,3 +149,36 @@ def test_drl_beats_random_on_corridor():
     trained = _mean_steps(ss, model, "policy")
     assert random_steps > 25  # from state 0, four steps from the goal
     assert trained < 0.5 * random_steps, (trained, random_steps)
+
+
+def test_per_frame_update_equals_tables_update():
+    # Two scenes, several agents: both ways of computing the siamese layer give the same rollout,
+    # loss and weights after two updates.
+    from tests.nav.conftest import grid_scene
+
+    results = {}
+    for mode in ("tables", "frames"):
+        ss = SceneSet([NavScene.from_scene(grid_scene(dim=16), [0, 5, 7]),
+                       NavScene.from_scene(corridor_scene(dim=16, seed=1), [4])])
+        g = torch.Generator().manual_seed(5)
+        model = SiameseActorCritic(16, ss.names, 32, generator=g)
+        a2c = A2C(model, ss, A2CConfig(num_envs_per_scene=6, first_layer=mode), EnvConfig(max_episode_steps=50), g)
+        assert a2c.first_layer == mode
+        stats = [a2c.update(1e-2) for _ in range(2)]
+        results[mode] = (stats, a2c.last_rollout, {k: v.detach().clone() for k, v in model.state_dict().items()})
+    (st_t, ro_t, w_t), (st_f, ro_f, w_f) = results["tables"], results["frames"]
+    assert torch.equal(ro_t["rewards"], ro_f["rewards"]) and torch.equal(ro_t["dones"], ro_f["dones"])
+    for a, b in zip(st_t, st_f):
+        assert math.isclose(a["loss"], b["loss"], rel_tol=1e-4, abs_tol=1e-5)
+    for k in w_t:
+        assert torch.allclose(w_t[k], w_f[k], atol=1e-5), k
+
+
+def test_auto_first_layer_picks_frames_below_state_count():
+    ss = SceneSet([NavScene.from_scene(corridor_scene(dim=16), [4])])
+    g = torch.Generator().manual_seed(0)
+    model = SiameseActorCritic(16, ss.names, 32, generator=g)
+    small = A2C(model, ss, A2CConfig(num_envs_per_scene=1, t_max=2), EnvConfig(), g)
+    big = A2C(model, ss, A2CConfig(num_envs_per_scene=64), EnvConfig(), g)
+    assert small.frames_per_update < ss.num_states and small.first_layer == "frames"
+    assert big.frames_per_update >= ss.num_states and big.first_layer == "tables"
