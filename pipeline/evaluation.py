@@ -171,6 +171,26 @@ def run_episodes(
     )
 
 
+def random_walk_episodes(graph: np.ndarray, targets: np.ndarray, starts: np.ndarray, max_steps: int,
+                         generator: torch.Generator) -> EpisodeBatch:
+    """A uniformly random policy under the evaluation protocol (vectorised)."""
+    n = graph.shape[0]
+    succ = torch.from_numpy(np.where(graph < 0, np.arange(n)[:, None], graph))
+    tgt = torch.from_numpy(targets)
+    state = torch.from_numpy(starts.copy())
+    steps = torch.zeros_like(state)
+    active = torch.nonzero(state != tgt).squeeze(1)
+    for _ in range(max_steps):
+        if active.numel() == 0:
+            break
+        a = torch.randint(0, 4, (active.numel(),), generator=generator)
+        nxt = succ[state[active], a]
+        state[active] = nxt
+        steps[active] += 1
+        active = active[nxt != tgt[active]]
+    return EpisodeBatch(targets, starts, steps.numpy(), (state == tgt).numpy(), state.numpy())
+
+
 def _unique_first(miss: torch.Tensor, row: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Distinct missing rows, and for each the position of one agent in ``row`` that needs it."""
     uniq = torch.unique(miss)

@@ -23,6 +23,7 @@ that both agree to ~1e-5.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -76,6 +77,9 @@ class SiameseActorCritic(nn.Module):
         super().__init__()
         self.feature_dim = int(feature_dim)
         self.hidden = int(hidden)
+        # Precision of the matmuls inside :meth:`precision` (set by the trainer; evaluation keeps
+        # float32). Weights, gradients and optimizer state are float32 either way.
+        self.matmul_dtype = torch.float32
         self.scene_names = list(scene_names)
         if generator is not None:
             # Initialise under a private global-RNG fork so that the caller's generator decides it.
@@ -103,6 +107,14 @@ class SiameseActorCritic(nn.Module):
         w_t = self.fusion.weight[:, h:]
         target = tgt @ w_t.t() + self.fusion.bias
         return Tables(p=p.view(n * HISTORY, h), target=target)
+
+    def precision(self) -> contextlib.AbstractContextManager:
+        """Mixed precision for training passes: with :attr:`matmul_dtype` bfloat16, matmuls and
+        linear layers run on the CPU's AMX / AVX512-BF16 units (float32 accumulation; about 6x
+        float32 on this machine's GEMMs) while softmax, losses and all parameters stay float32."""
+        if self.matmul_dtype == torch.float32:
+            return contextlib.nullcontext()
+        return torch.autocast("cpu", dtype=self.matmul_dtype)
 
     def trunk(self, tables: Tables, history: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Fusion-layer output (B, H) for histories (B, 4) and targets (B,) of state indices."""

@@ -8,8 +8,8 @@ A schedule (``params.yaml`` key ``schedules.<name>``)::
     scenes: [bathroom_02, ...]                    # optional; default: every scene of scenes.names
 
 A budget is exactly one of ``frames`` (DRL: environment steps; BC: training samples),
-``units`` (``train.frames_per_unit`` frames each) or ``seconds`` (wall time; not
-deterministic). Everything is checked, with the valid options named, before training starts.
+``units`` (a DRL unit is ``train.frames_per_unit`` frames, an IL unit ``train.samples_per_unit``
+samples; the study's units were one hour of each) or ``seconds`` (wall time; not deterministic). Everything is checked, with the valid options named, before training starts.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 from pipeline.nav.a2c import A2CConfig, RMSPropConfig
 from pipeline.nav.bc import BCConfig
 from pipeline.nav.env import EnvConfig
+from pipeline.nav.quality import MonitorConfig
 from pipeline.params import ConfigError, reject_unknown_keys
 
 ALGORITHMS = {"drl": "drl", "a2c": "drl", "bc": "bc", "il": "bc"}
@@ -45,8 +46,9 @@ class Schedule:
 
 
 def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Sequence[str],
-                   built_scenes: Sequence[str] | None = None) -> Schedule:
-    """Validate ``schedules.<name>``; ``built_scenes``, when given, are the scenes with dumps."""
+                   built_scenes: Sequence[str] | None = None, samples_per_unit: int | None = None) -> Schedule:
+    """Validate ``schedules.<name>``; ``built_scenes``, when given, are the scenes with dumps.
+    An IL unit is ``samples_per_unit`` samples (None: ``frames_per_unit``)."""
     where = f"schedules.{name}"
     if not isinstance(cfg, Mapping):
         raise ConfigError(f"{where}: expected a mapping with 'phases', got {type(cfg).__name__}")
@@ -78,7 +80,8 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
         if kind == "seconds":
             phases.append(Phase(ALGORITHMS[algo], None, float(value)))
         else:
-            frames = int(round(value * frames_per_unit)) if kind == "units" else int(value)
+            per_unit = samples_per_unit if ALGORITHMS[algo] == "bc" and samples_per_unit else frames_per_unit
+            frames = int(round(value * per_unit)) if kind == "units" else int(value)
             if frames <= 0:
                 raise ConfigError(f"{at}.budget.{kind}: {value} is less than one frame")
             phases.append(Phase(ALGORITHMS[algo], frames, None))
@@ -98,9 +101,16 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
 @dataclass(frozen=True)
 class TrainConfig:
     frames_per_unit: int = 300_000
-    """frames in one budget unit (DRL env steps / BC samples); the study's 30 units train in ~16 min"""
+    """environment steps in one DRL budget unit (the study: one hour of DRL)"""
+    samples_per_unit: int | None = None
+    """training samples in one IL budget unit (the study: one hour of IL); None: frames_per_unit"""
     hidden: int = 512
     """width of every hidden layer (Zhu: 512)"""
+    matmul_dtype: str = "bfloat16"
+    """precision of the matmuls in training passes (DRL and BC): 'bfloat16' (mixed precision on the
+    CPU's AMX/AVX512-BF16 units, float32 accumulation, ~6x float32 on this machine's GEMMs) or
+    'float32'; parameters, gradients, optimizer state, softmax and losses are float32, and
+    evaluation always runs in float32"""
     checkpoint_every_s: float = 60.0
     """write the resume checkpoint at least this often (at an update boundary)"""
     checkpoint_every_updates: int = 0
@@ -110,6 +120,7 @@ class TrainConfig:
     progress: bool = True
     """tqdm progress bars with frames/s"""
     env: EnvConfig = EnvConfig()
+    monitor: MonitorConfig = MonitorConfig()
     drl: A2CConfig = A2CConfig()
     bc: BCConfig = BCConfig()
 

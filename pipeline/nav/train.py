@@ -45,6 +45,17 @@ class RunResult:
     phases: list[dict[str, Any]]
     history: list[dict[str, Any]]
     resumed: bool = False
+    quality: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    """monitoring records (see ``monitor``): frames, training seconds, phase, and the measures"""
+
+
+MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+
+
+def matmul_dtype_of(name: str) -> torch.dtype:
+    if name not in MATMUL_DTYPES:
+        raise ValueError(f"train.matmul_dtype: {name!r}; valid: {', '.join(MATMUL_DTYPES)}")
+    return MATMUL_DTYPES[name]
 
 
 def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet) -> str:
@@ -78,14 +89,23 @@ def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
 
 def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDataset], cfg: TrainConfig, seed: int, *,
                  resume_path: str | os.PathLike | None = None, interrupt_after_updates: int | None = None,
-                 on_record: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
+                 on_record: Callable[[dict[str, Any]], None] | None = None,
+                 monitor: Callable[[SiameseActorCritic], dict[str, float]] | None = None) -> RunResult:
     """Train ``schedule`` from seed ``seed``; resume from ``resume_path`` if it holds a matching
-    checkpoint, and keep it up to date. Returns the model, per-phase records and the log."""
+    checkpoint, and keep it up to date. Returns the model, per-phase records and the log.
+
+    ``monitor`` (e.g. :class:`pipeline.nav.quality.Monitor`) measures the network before training
+    and at ``cfg.monitor.points`` evenly spaced points of every phase's budget (the last at its
+    end); its time is not counted as training time. With a monitor, a phase's ``final_*`` keys
+    come from its last measurement: ``final_episode_length`` (mean length on the training
+    targets), ``final_length_ratio``, ``final_success``, ``final_accuracy`` (BC accuracy on the
+    training samples) and ``final_heldout_accuracy`` (on the unseen targets' samples)."""
     from tqdm import tqdm
 
     gen = torch.Generator().manual_seed(int(seed))
     rng = np.random.default_rng(int(seed))
     model = SiameseActorCritic(scenes.feature_dim, scenes.names, cfg.hidden, generator=gen)
+    model.matmul_dtype = matmul_dtype_of(cfg.matmul_dtype)
     chash = config_hash(schedule, cfg, seed, scenes)
     resume_path = Path(resume_path) if resume_path is not None else None
     ck: dict[str, Any] | None = None
@@ -97,12 +117,23 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
             print(f"note: {resume_path} belongs to another configuration; starting afresh")
     resumed = ck is not None
     history: list[dict[str, Any]] = ck["history"] if ck else []
+    quality: list[dict[str, Any]] = ck.get("quality", []) if ck else []
+    seconds_done = ck.get("seconds_done", 0.0) if ck else 0.0  # training seconds of finished phases
+    points = cfg.monitor.points if monitor is not None else 0
+
+    def measure(pi: int, algorithm: str, seconds: float) -> dict[str, Any]:
+        rec = {"frames": global_frames, "seconds": round(seconds, 3), "phase": pi, "algorithm": algorithm,
+               **monitor(model)}
+        quality.append(rec)
+        return rec
     phase_records: list[dict[str, Any]] = ck["phases"] if ck else []
     start_phase = ck["phase_index"] if ck else 0
     global_frames = ck["global_frames"] if ck else 0
     total_updates = 0
     if ck:
         model.load_state_dict(ck["model"])
+    if points and not quality:
+        measure(0, schedule.phases[0].algorithm, 0.0)
 
     for pi in range(start_phase, len(schedule.phases)):
         phase = schedule.phases[pi]
@@ -128,12 +159,18 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         ck = None
         t0 = time.perf_counter()
         last_ck = t0
+        probe_s = 0.0  # monitoring time inside this phase, not training time
         bar = tqdm(total=phase.frames, initial=frames, unit="frame", unit_scale=True, dynamic_ncols=True,
                    desc=f"{schedule.name} s{seed} {pi + 1}/{len(schedule.phases)} {phase.algorithm}",
                    disable=not cfg.progress)
 
         def elapsed() -> float:
-            return seconds_before + time.perf_counter() - t0
+            return seconds_before + time.perf_counter() - t0 - probe_s
+
+        def progress() -> float:
+            return frames / phase.frames if phase.frames is not None else elapsed() / phase.seconds
+
+        next_point = int(progress() * points) + 1 if points else 0
 
         def done() -> bool:
             return frames >= phase.frames if phase.frames is not None else elapsed() >= phase.seconds
@@ -142,7 +179,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
             return {"config_hash": chash, "phase_index": next_phase, "phase_state": phase_state,
                     "model": model.state_dict(), "torch_generator": gen.get_state(),
                     "numpy_generator": rng.bit_generator.state, "history": history, "phases": phase_records,
-                    "global_frames": global_frames}
+                    "global_frames": global_frames, "quality": quality, "seconds_done": seconds_done}
 
         while not done():
             if anneal:
@@ -165,6 +202,11 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                 bar.set_postfix({k: f"{rec[k]:.3g}" for k in ("loss", "episode_length", "accuracy") if k in rec})
                 if on_record:
                     on_record(rec)
+            if points and (done() or progress() >= next_point / points):
+                tp = time.perf_counter()
+                measure(pi, phase.algorithm, seconds_done + elapsed())
+                probe_s += time.perf_counter() - tp
+                next_point = min(int(progress() * points) + 1, points)
             now = time.perf_counter()
             due = (cfg.checkpoint_every_updates and updates % cfg.checkpoint_every_updates == 0) or \
                 (now - last_ck >= cfg.checkpoint_every_s)
@@ -179,13 +221,20 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         # Where the phase ended: the last logged BC accuracy / loss, or DRL training episodes.
         last = next((h for h in reversed(history) if h["phase"] == pi), {})
         final = {f"final_{k}": last[k] for k in ("accuracy", "loss", "episode_length", "success") if k in last}
+        if points:
+            q = quality[-1]
+            final.update({f"final_{name}": q[key] for name, key in (
+                ("episode_length", "train/length"), ("length_ratio", "train/ratio"), ("success", "train/success"),
+                ("unseen_length_ratio", "unseen/ratio"), ("accuracy", "bc_train/accuracy"),
+                ("heldout_accuracy", "bc_heldout/accuracy")) if key in q})
+        seconds_done += elapsed()
         phase_records.append({"phase": pi, "algorithm": phase.algorithm, "budget_frames": phase.frames,
                               "budget_seconds": phase.seconds, "frames": frames, "updates": updates,
                               "wall_seconds": round(elapsed(), 3), "end_frames": global_frames,
                               "resumed": resumed, **final})
         if resume_path is not None:
             _save(resume_path, snapshot(None, pi + 1))
-    return RunResult(model=model, phases=phase_records, history=history, resumed=resumed)
+    return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality)
 
 
 def save_model(path: str | os.PathLike, model: SiameseActorCritic, meta: dict[str, Any] | None = None) -> None:
@@ -199,4 +248,4 @@ def load_model(path: str | os.PathLike) -> SiameseActorCritic:
     ck = torch.load(Path(path), weights_only=False)
     model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
     model.load_state_dict(ck["state_dict"])
-    return model
+    return model  # float32 throughout: evaluation never uses the training precision

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline.evaluation import EpisodeBatch, check_compatible, run_episodes
+from pipeline.evaluation import EpisodeBatch, check_compatible, random_walk_episodes, run_episodes
 from pipeline.io import atomic_path, write_json
 from pipeline.params import get, load_params
 from pipeline.scenes.contract import Scene, read_scene
@@ -30,26 +30,6 @@ from pipeline.splits import Split
 from pipeline.stages.common import cli, set_threads
 
 REFERENCE_POLICIES = ("random", "oracle")
-
-
-def _random_walk(graph: np.ndarray, targets: np.ndarray, starts: np.ndarray, max_steps: int,
-                 generator: torch.Generator) -> EpisodeBatch:
-    """A uniformly random policy under the evaluation protocol (vectorised)."""
-    n = graph.shape[0]
-    succ = torch.from_numpy(np.where(graph < 0, np.arange(n)[:, None], graph))
-    tgt = torch.from_numpy(targets)
-    state = torch.from_numpy(starts.copy())
-    steps = torch.zeros_like(state)
-    active = torch.nonzero(state != tgt).squeeze(1)
-    for _ in range(max_steps):
-        if active.numel() == 0:
-            break
-        a = torch.randint(0, 4, (active.numel(),), generator=generator)
-        nxt = succ[state[active], a]
-        state[active] = nxt
-        steps[active] += 1
-        active = active[nxt != tgt[active]]
-    return EpisodeBatch(targets, starts, steps.numpy(), (state == tgt).numpy(), state.numpy())
 
 
 def _oracle(targets: np.ndarray, starts: np.ndarray, shortest: np.ndarray) -> EpisodeBatch:
@@ -90,7 +70,7 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
         dist = distances_to(scene.graph, uniq)
         gen = torch.Generator().manual_seed(derive_seed(eval_seed, schedule, seed, scene.name))
         if schedule == "random":
-            batch = _random_walk(scene.graph, targets, starts, max_steps, gen)
+            batch = random_walk_episodes(scene.graph, targets, starts, max_steps, gen)
         elif schedule == "oracle":
             batch = _oracle(targets, starts, dist[inv, starts])
         else:
@@ -148,6 +128,11 @@ def main(argv: list[str] | None = None) -> int:
 
         data = json.loads(phases.read_text())
         extra["train_phases"] = data["phases"] if isinstance(data, dict) else data
+    quality = model_path.parent / "quality.json"
+    if quality.exists():  # the training monitor's curve, for the report's evaluation-vs-time figure
+        import json
+
+        extra["train_quality"] = json.loads(quality.read_text())
     write_records(Path("evaluations") / args.schedule / f"seed{args.seed}", records, extra)
     print(f"evaluate {args.schedule} seed {args.seed}: success {records.success.mean():.1%}, "
           f"avg steps {records.steps.mean():.1f}, {records.steps.sum() / wall:,.0f} agent-steps/s")

@@ -53,3 +53,28 @@ def test_init_uniform_bounds_and_seeded():
     for p, q in zip(a.parameters(), b.parameters()):
         assert torch.equal(p, q)
     assert len(model.heads) == 2 and model.heads[1].policy.out_features == 4
+
+
+def test_bfloat16_precision_is_close_to_float32_and_keeps_float32_weights():
+    ss, model, hist, tgt, scene = _setup(dim=64, hidden=32)
+    groups = contiguous_groups(scene)
+    ref, vref = model.heads_forward(model.trunk(model.tables(ss.features), hist, tgt), groups)
+    g32 = _grads(model, ref.square().sum() + vref.sum())
+    model.matmul_dtype = torch.bfloat16
+    for trunk in ("tables", "sparse"):
+        with model.precision():
+            z = model.trunk(model.tables(ss.features), hist, tgt) if trunk == "tables" else \
+                model.trunk_sparse(ss.features, hist, tgt)
+            lg, v = model.heads_forward(z, groups)
+        assert lg.dtype == torch.bfloat16
+        lg, v = lg.float(), v.float()
+        assert not torch.equal(lg, ref)
+        assert torch.allclose(lg, ref, rtol=2e-2, atol=2e-2) and torch.allclose(v, vref, rtol=2e-2, atol=2e-2)
+        g16 = _grads(model, lg.square().sum() + v.sum())
+        for k in g32:
+            # bfloat16 keeps 8 bits of mantissa: a weight gradient summed over many states keeps its
+            # direction (cosine > 0.99 here) with ~10% error in norm, far below the policy gradient's noise
+            assert g16[k].dtype == torch.float32
+            cos = float(torch.nn.functional.cosine_similarity(g16[k].flatten(), g32[k].flatten(), dim=0))
+            assert cos > 0.99, (trunk, k, cos)
+    assert all(p.dtype == torch.float32 for p in model.parameters())

@@ -62,6 +62,11 @@ def test_units_convert_and_unknown_train_key():
     s = sched([{"algorithm": "il", "budget": {"units": 1.5}}, {"algorithm": "drl", "budget": {"seconds": 2}}])
     assert s.phases[0].algorithm == "bc" and s.phases[0].frames == 600 and s.phases[1].seconds == 2.0
     assert s.scenes == tuple(SCENES)
+    # an IL unit can have its own size (the study's units are one hour of each algorithm)
+    s2 = parse_schedule("x", {"phases": [{"algorithm": "il", "budget": {"units": 2}},
+                                         {"algorithm": "drl", "budget": {"units": 1}}]},
+                        frames_per_unit=400, samples_per_unit=30, all_scenes=SCENES)
+    assert [p.frames for p in s2.phases] == [60, 400]
     assert train_config({"drl": {"t_max": 3}, "seeds": [0]}).drl.t_max == 3
     with pytest.raises(ConfigError, match=r"train.drl: unknown key 'tmax'; valid: .*t_max"):
         train_config({"drl": {"tmax": 3}})

@@ -1,0 +1,177 @@
+"""How good a network is *now*: fixed episodes, the batched evaluator, lengths against the shortest path.
+
+This is the measure behind time-to-quality and the evaluation-vs-training-time curves. A probe
+holds, per scene, a fixed list of (target, start) episodes and their shortest distances; calling
+it runs the network's stochastic policy on all of them with the batched evaluator
+(:func:`pipeline.evaluation.run_episodes`, a fresh generator of a fixed seed each call, so two
+calls on equal weights give equal numbers) and returns per scene:
+
+- ``length``: mean episode length, a failure counted at the probe's cap (as the study counts);
+- ``shortest``: mean shortest-path length of the same episodes;
+- ``ratio``: ``length / shortest`` (1.0 is the expert; a random walk is far above);
+- ``success``: the fraction that reached the target within the cap.
+
+The training-episode log is not used for quality: it mixes episodes started under many older
+policies and is biased towards short episodes (long ones end later, or never within a window).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from pipeline.evaluation import random_walk_episodes, run_episodes
+from pipeline.nav.bc import optimal_action_rate
+from pipeline.nav.datasets import BCDataset
+from pipeline.nav.env import SceneSet
+from pipeline.nav.model import SiameseActorCritic
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    points: int = 10
+    """measurements per training phase, evenly spaced in its budget, plus one before training (0: off)"""
+    starts_per_target: int = 10
+    """fixed start states per target in the episode probes (training targets and unseen targets)"""
+    max_steps: int = 500
+    """episode cap of the probes (the evaluation's is 10,000); a failure counts as this many steps"""
+    seed: int = 0
+    """seed of the probes' start states and action draws"""
+
+
+@dataclass(frozen=True)
+class ProbeScene:
+    """One scene's fixed episodes; states are local ids of the scene."""
+
+    name: str
+    head: int
+    features: np.ndarray  # (N, D)
+    graph: np.ndarray  # (N, 4)
+    targets: np.ndarray  # (E,)
+    starts: np.ndarray  # (E,)
+    shortest: np.ndarray  # (E,) > 0
+
+
+@dataclass(frozen=True)
+class QualityProbe:
+    scenes: tuple[ProbeScene, ...]
+    max_steps: int
+    seed: int = 0
+    memo_max_rows: int = 0
+    """the evaluator's memo table pays off over 10,000-step episodes; a short probe is cheaper without"""
+
+    @torch.no_grad()
+    def __call__(self, model: SiameseActorCritic) -> dict[str, dict[str, float]]:
+        was_training = model.training
+        model.eval()
+        out: dict[str, dict[str, float]] = {}
+        gen = torch.Generator().manual_seed(self.seed)
+        for sc in self.scenes:
+            res = run_episodes(model, sc.head, sc.features, sc.graph, sc.targets, sc.starts,
+                               max_steps=self.max_steps, generator=gen, memo_max_rows=self.memo_max_rows)
+            length = float(np.mean(res.steps))
+            shortest = float(np.mean(sc.shortest))
+            out[sc.name] = {"length": length, "shortest": shortest, "ratio": length / shortest,
+                            "success": float(np.mean(res.success))}
+        model.train(was_training)
+        return out
+
+    def random_walk(self) -> dict[str, dict[str, float]]:
+        """The same measures for a uniformly random walk on the same episodes and cap: the level a
+        network that has learned nothing sits at."""
+        gen = torch.Generator().manual_seed(self.seed)
+        out = {}
+        for sc in self.scenes:
+            res = random_walk_episodes(sc.graph, sc.targets, sc.starts, self.max_steps, gen)
+            length, shortest = float(np.mean(res.steps)), float(np.mean(sc.shortest))
+            out[sc.name] = {"length": length, "shortest": shortest, "ratio": length / shortest,
+                            "success": float(np.mean(res.success))}
+        return out
+
+    @property
+    def episodes(self) -> int:
+        return int(sum(len(s.targets) for s in self.scenes))
+
+
+def summarise(per_scene: dict[str, dict[str, float]]) -> dict[str, float]:
+    """Means over scenes of a probe's result (each scene weighs the same)."""
+    keys = ("length", "shortest", "ratio", "success")
+    return {k: float(np.mean([v[k] for v in per_scene.values()])) for k in keys}
+
+
+def training_target_probe(scenes: SceneSet, *, starts_per_target: int, max_steps: int, seed: int) -> QualityProbe:
+    """Episodes to every training target of every scene, from ``starts_per_target`` start states
+    drawn (seeded, with replacement) among the states that can reach it, like the training resets."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i, sc in enumerate(scenes.scenes):
+        targets, starts, shortest = [], [], []
+        for t, row in zip(sc.train_targets, sc.train_dist):
+            valid = np.flatnonzero(row > 0)
+            if valid.size == 0:
+                continue
+            s = rng.choice(valid, size=starts_per_target, replace=True)
+            targets += [int(t)] * starts_per_target
+            starts += s.tolist()
+            shortest += row[s].tolist()
+        out.append(ProbeScene(sc.name, i, sc.features, sc.graph, np.asarray(targets, np.int64),
+                              np.asarray(starts, np.int64), np.asarray(shortest, np.int64)))
+    return QualityProbe(tuple(out), max_steps, seed)
+
+
+def episodes_probe(scenes: Sequence[ProbeScene], *, max_steps: int, seed: int = 0) -> QualityProbe:
+    """A probe over given episodes (e.g. the unseen evaluation targets of the splits)."""
+    return QualityProbe(tuple(scenes), max_steps, seed)
+
+
+@dataclass(frozen=True)
+class AccuracyProbe:
+    """Optimal-action accuracy (the greedy action is in the expert's set) on fixed BC samples,
+    per scene: ``data[i]`` belongs to scene ``i`` of ``scenes`` (None: not measured there)."""
+
+    scenes: SceneSet
+    data: tuple[BCDataset | None, ...]
+
+    def __call__(self, model: SiameseActorCritic) -> dict[str, float]:
+        return {name: optimal_action_rate(model, self.scenes, d, i)
+                for i, (name, d) in enumerate(zip(self.scenes.names, self.data)) if d is not None and len(d)}
+
+
+@dataclass(frozen=True)
+class Monitor:
+    """Everything measured at a monitoring point, as one flat record: ``<probe>/<key>`` means over
+    scenes (``<probe>/<key>/<scene>`` per scene) for episode probes, ``<probe>/accuracy`` for
+    accuracy probes. Names used by the pipeline: ``train`` and ``unseen`` (episodes to training
+    and to unseen evaluation targets), ``bc_train`` and ``bc_heldout`` (BC samples of the
+    training targets and of the unseen targets)."""
+
+    episodes: dict[str, QualityProbe]
+    accuracy: dict[str, AccuracyProbe]
+
+    def reference(self) -> dict[str, float]:
+        """The random walk's record on the episode probes (same keys as a measurement)."""
+        rec: dict[str, float] = {}
+        for name, probe in self.episodes.items():
+            per_scene = probe.random_walk()
+            rec.update({f"{name}/{k}": v for k, v in summarise(per_scene).items()})
+            rec.update({f"{name}/ratio/{scene}": v["ratio"] for scene, v in per_scene.items()})
+        return rec
+
+    def __call__(self, model: SiameseActorCritic) -> dict[str, float]:
+        rec: dict[str, float] = {}
+        for name, probe in self.episodes.items():
+            per_scene = probe(model)
+            for k, v in summarise(per_scene).items():
+                rec[f"{name}/{k}"] = v
+            for scene, vals in per_scene.items():
+                rec[f"{name}/ratio/{scene}"] = vals["ratio"]
+        for name, probe in self.accuracy.items():
+            acc = probe(model)
+            if acc:
+                rec[f"{name}/accuracy"] = float(np.mean(list(acc.values())))
+                for scene, v in acc.items():
+                    rec[f"{name}/accuracy/{scene}"] = v
+        return rec
