@@ -93,6 +93,9 @@ stages:
       - pipeline/nav/schedule.py
       - pipeline/nav/train.py
       - pipeline/nav/curves.py
+      - pipeline/nav/quality.py
+      - pipeline/evaluation.py
+      - pipeline/stages/experts.py
       - data/scenes
       - data/splits
       - data/experts
@@ -101,7 +104,10 @@ stages:
       - scenes.names
       - schedules.${item.schedule}
       - train.frames_per_unit
+      - train.samples_per_unit
       - train.hidden
+      - train.matmul_dtype
+      - train.monitor
       - train.env
       - train.drl
       - train.bc
@@ -110,6 +116,8 @@ stages:
       - models/${item.schedule}/seed${item.seed}/model.pt
       - models/${item.schedule}/seed${item.seed}/curves.png
       - models/${item.schedule}/seed${item.seed}/phases.json:
+          cache: false
+      - models/${item.schedule}/seed${item.seed}/quality.json:
           cache: false
     metrics:
       - models/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
@@ -130,6 +138,7 @@ stages:
       - pipeline/nav/model.py
       - models/${item.schedule}/seed${item.seed}/model.pt
       - models/${item.schedule}/seed${item.seed}/phases.json
+      - models/${item.schedule}/seed${item.seed}/quality.json
       - data/scenes
       - data/splits
     params:
@@ -184,6 +193,8 @@ stages:
       - train.seeds
       - train.schedule_names
       - train.frames_per_unit
+      - train.samples_per_unit
+      - train.monitor.max_steps
       - splits
       - evaluation
       - generalisation
@@ -201,6 +212,8 @@ stages:
           cache: false
       - reports/generalisation.md:
           cache: false
+      - reports/learning_curves.csv:
+          cache: false
       - reports/index.md:
           cache: false
     metrics:
@@ -210,6 +223,8 @@ stages:
       - reports/figure4.png:
           cache: false
       - reports/generalisation.png:
+          cache: false
+      - reports/learning_curves.png:
           cache: false
       - reports/trajectories.png:
           cache: false

@@ -168,3 +168,85 @@ def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
         lines.append(f"| {label(sched)} | {f('avg_steps', '{:.1f}')} | {f('success_rate', '{:.1%}')} | "
                      f"{f('spl', '{:.3f}')} | {f('failed_pairs', '{:.1f}')} |")
     return "\n".join(lines) + "\n"
+
+
+# -- evaluation versus training time -------------------------------------------------------------
+CURVE_PROBES = (("train", "training targets"), ("unseen", "unseen targets"))
+
+
+def curves_data(summaries: pd.DataFrame) -> pd.DataFrame:
+    """Long table of the training monitors carried by the evaluation summaries: one row per
+    (schedule, seed, measurement, probe, scene) with frames, training seconds and the ratio
+    mean length / shortest path (scene ``mean``: mean over scenes), and the random walk's ratio."""
+    rows = []
+    for s in summaries.itertuples():
+        q = getattr(s, "train_quality", None)
+        if not isinstance(q, dict):
+            continue
+        rw = q.get("random_walk", {})
+        for rec in q.get("records", []):
+            for probe, _ in CURVE_PROBES:
+                keys = [(f"{probe}/ratio", "mean")] + [(k, k.rsplit("/", 1)[1]) for k in rec
+                                                       if k.startswith(f"{probe}/ratio/")]
+                for key, scene in keys:
+                    if key in rec:
+                        rows.append({"schedule": s.schedule, "seed": s.seed, "frames": rec["frames"],
+                                     "seconds": rec["seconds"], "phase": rec["phase"], "algorithm": rec["algorithm"],
+                                     "probe": probe, "scene": scene, "ratio": rec[key],
+                                     "random_walk": rw.get(key, np.nan)})
+    cols = ["schedule", "seed", "frames", "seconds", "phase", "algorithm", "probe", "scene", "ratio", "random_walk"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def plot_curves_vs_time(data: pd.DataFrame, order: Sequence[str], cap: int, path) -> None:
+    """The study's question "does IL need less training time?" as a picture: mean episode length /
+    shortest path on training and unseen targets against training seconds, mean over seeds, one
+    column per scene plus the mean; the random walk (same episodes and cap) and the shortest path
+    as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not len(data):  # no monitor ran (train.monitor.points = 0): say so instead of a blank file
+        fig, ax = plt.subplots(figsize=(6, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, "no training measurements (train.monitor.points = 0)", ha="center", va="center")
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        return
+    scenes = [s for s in sorted(data.scene.unique()) if s != "mean"] + ["mean"]
+    fig, axes = plt.subplots(len(CURVE_PROBES), len(scenes), figsize=(2.6 * len(scenes), 2.3 * len(CURVE_PROBES) + 0.8),
+                             squeeze=False, sharex=True)
+    colours = dict(zip(order, plt.get_cmap("tab10").colors))
+    for r, (probe, title) in enumerate(CURVE_PROBES):
+        for c, scene in enumerate(scenes):
+            ax = axes[r][c]
+            sub = data[(data.probe == probe) & (data.scene == scene)]
+            for sched in order:
+                d = sub[sub.schedule == sched]
+                if not len(d):
+                    continue
+                # seeds share the monitoring points' frames; their seconds differ a little: average both
+                g = d.groupby("frames").agg(seconds=("seconds", "mean"), ratio=("ratio", "mean")).reset_index()
+                ax.plot(g.seconds, g.ratio, color=colours.get(sched), lw=1.2, label=label(sched))
+            rw = sub.random_walk.mean() if len(sub) else np.nan
+            if np.isfinite(rw):
+                ax.axhline(rw, color="grey", ls="--", lw=1, label="random walk")
+            ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3, which="both")
+            if r == 0:
+                ax.set_title(scene if scene != "mean" else "mean over scenes", fontsize=9)
+            if c == 0:
+                ax.set_ylabel(f"{title}\nlength / shortest", fontsize=8)
+            if r == len(CURVE_PROBES) - 1:
+                ax.set_xlabel("training seconds", fontsize=8)
+            ax.tick_params(labelsize=7)
+    handles, labels_ = axes[0][-1].get_legend_handles_labels()
+    fig.legend(handles, labels_, loc="lower center", ncol=min(len(labels_), 8), fontsize=8)
+    fig.suptitle(f"Stochastic policy during training: mean episode length / shortest path (cap {cap} steps, "
+                 f"a failure counts at the cap; mean over seeds)", fontsize=9)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

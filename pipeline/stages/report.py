@@ -134,6 +134,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / "evaluations", schedules, seeds)
     phases = training_phases(summaries)
+    curves = rp.curves_data(summaries)
     facts = scene_facts(root / "data/scenes", names)
     gen_frames = []
     traces: list[dict] = []
@@ -157,6 +158,9 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
         abs_md = rp.absolute_markdown(records, order)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
+        curves.to_csv(tmp / "learning_curves.csv", index=False, float_format="%.4f")
+        rp.plot_curves_vs_time(curves, schedules, int(get(params, "train.monitor.max_steps")),
+                               tmp / "learning_curves.png")
         gen_md = ""
         if len(gen):
             from pipeline.generalisation import generalisation_table
@@ -177,7 +181,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         }
         write_json(tmp / "metrics.json", metrics)
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
-                             bool(traces), time.perf_counter() - t0)
+                             bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0)
         (tmp / "index.md").write_text(index)
     # Everything is written; now move the files into reports/ (which also holds other stages'
     # folders, so the stage's outputs are files, not the folder).
@@ -187,7 +191,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     return {"claims": claims, "table": table}
 
 
-def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s) -> str:
+def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
+                 has_curves: bool = False) -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
     lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
@@ -202,7 +207,7 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
                   "themselves; the features are EfficientNet-Lite0 ImageNet features, not ResNet-50"]
     lines += [f"- seeds: {seeds}; evaluation: {get(params, 'splits.num_eval_targets')} unseen targets per scene x "
               f"{get(params, 'splits.num_starts')} starts, stochastic policy, cap {get(params, 'evaluation.max_steps')} steps",
-              f"- frames per training unit: {get(params, 'train.frames_per_unit')}", ""]
+              _unit_line(params, phases), ""]
     lines += ["| scene | states | D | build (s) |", "|---|---|---|---|"]
     lines += [f"| {r.scene} | {r.states} | {r.feature_dim} | {r.build_seconds:.1f} |" for r in facts.itertuples()]
     lines += ["", "### Schedules and training wall time", ""]
@@ -214,9 +219,17 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
         walls = ph.groupby("phase")["wall_seconds"].mean().round(1).tolist() if len(ph) and "wall_seconds" in ph else []
         desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" for p in spec["phases"])
         lines.append(f"| {rp.label(sched)} | {desc} | {walls} | {_phase_ends(ph)} |")
-    lines += ["", "BC accuracy: the share of training samples whose most likely action is optimal; DRL success: "
-              "the share of training episodes that ended at the target (episodes cut at 5,000 steps count as "
-              "failures, and only episodes that finished within the budget are counted)."]
+    cap = get(params, "train.monitor.max_steps")
+    lines += ["", "End of each phase, measured by the training monitor on fixed episodes and samples: `len/sp` is "
+              "the stochastic policy's mean episode length over the mean shortest path to the *training* targets "
+              f"(cap {cap} steps, a failure counts at the cap), `unseen` the same to the unseen evaluation targets; "
+              "BC accuracy is the share of samples whose most likely action is optimal, on the training targets' "
+              "samples and on the unseen targets' samples (held out)."]
+    if has_curves:
+        lines += ["", "### Evaluation versus training time", "",
+                  "The study's claim that IL needs less training time, as curves: the monitor's measurements "
+                  "during every phase against training seconds (monitoring time excluded).", "",
+                  "![evaluation vs training time](learning_curves.png)"]
     if len(ev):
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
                   f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
@@ -240,11 +253,36 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
 def _phase_ends(ph: pd.DataFrame) -> str:
     parts = []
     for i, grp in ph.groupby("phase") if len(ph) else []:
-        if "final_accuracy" in grp and grp["final_accuracy"].notna().any():
-            parts.append(f"BC accuracy {grp['final_accuracy'].mean():.1%}")
-        elif "final_success" in grp and grp["final_success"].notna().any():
-            parts.append(f"DRL success {grp['final_success'].mean():.1%}")
+        def mean(key: str) -> float:
+            return float(grp[key].mean()) if key in grp and grp[key].notna().any() else float("nan")
+
+        bits = []
+        if np.isfinite(mean("final_length_ratio")):
+            bits.append(f"len/sp {mean('final_length_ratio'):.2f} (unseen {mean('final_unseen_length_ratio'):.2f})")
+        if np.isfinite(mean("final_accuracy")):
+            acc = f"BC acc {mean('final_accuracy'):.1%}"
+            if np.isfinite(mean("final_heldout_accuracy")):
+                acc += f" (held out {mean('final_heldout_accuracy'):.1%})"
+            bits.append(acc)
+        parts.append(f"{i + 1}: " + ", ".join(bits) if bits else f"{i + 1}: -")
     return "; ".join(parts) or "-"
+
+
+def _unit_line(params: Mapping[str, Any], phases: pd.DataFrame) -> str:
+    """What one budget unit is here, in frames, updates and measured seconds, beside the study's hour."""
+    fpu = int(get(params, "train.frames_per_unit"))
+    spu = get(params, "train.samples_per_unit") or fpu
+
+    def measured(algorithm: str) -> str:
+        if not len(phases) or "budget_frames" not in phases:
+            return ""
+        ph = phases[(phases.algorithm == algorithm) & (phases.budget_frames == (fpu if algorithm == "drl" else spu))]
+        if not len(ph):
+            return ""
+        return f", {ph.updates.mean():,.0f} updates, {ph.wall_seconds.mean():,.0f} s on this machine (mean of {len(ph)} phases)"
+
+    return (f"- one budget unit (the study: one hour of training on a GPU): DRL {fpu:,} frames{measured('drl')}; "
+            f"IL {int(spu):,} samples{measured('bc')}")
 
 
 def _budget(phase: Mapping[str, Any]) -> str:

@@ -15,6 +15,7 @@ which is removed when the stage finishes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -24,7 +25,8 @@ import numpy as np
 
 from pipeline.io import atomic_path, write_json
 from pipeline.nav.curves import plot_curves
-from pipeline.nav.datasets import read_bc_dataset
+from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
+from pipeline.nav.quality import AccuracyProbe, Monitor, ProbeScene, episodes_probe, training_target_probe
 from pipeline.nav.env import NavScene, SceneSet
 from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
 from pipeline.nav.train import RunResult, run_schedule, save_model
@@ -51,30 +53,75 @@ def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, exp
     return SceneSet(out)
 
 
-def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainConfig, seed: int) -> None:
+def build_monitor(scenes: SceneSet, bc_data: Sequence, cfg: TrainConfig, splits_dir: Path,
+                  experts_dir: Path) -> Monitor:
+    """Probes of the training targets and of the unseen evaluation targets (fixed starts from the
+    split), and BC accuracy on the training samples and on the unseen targets' samples."""
+    from pipeline.stages.experts import read_table
+
+    mc = cfg.monitor
+    unseen, heldout = [], []
+    by_name = {d.scene: d for d in bc_data}
+    for i, sc in enumerate(scenes.scenes):
+        split = json.loads((splits_dir / f"{sc.name}.json").read_text())
+        table = read_table(experts_dir / f"{sc.name}.h5")
+        row = {int(g): r for r, g in enumerate(table.targets)}
+        targets, starts, shortest = [], [], []
+        for g in split["eval_targets"]:
+            st = np.asarray(split["eval_starts"][str(g)][: mc.starts_per_target], np.int64)
+            targets += [int(g)] * len(st)
+            starts += st.tolist()
+            shortest += table.distance[row[int(g)], st].tolist()
+        unseen.append(ProbeScene(sc.name, i, sc.features, sc.graph, np.asarray(targets, np.int64),
+                                 np.asarray(starts, np.int64), np.asarray(shortest, np.int64)))
+        ds = build_bc_dataset(sc.name, sc.graph, table.targets, table.distance, table.optimal_actions,
+                              np.asarray(split["eval_targets"], np.int64), np.random.default_rng(mc.seed))
+        heldout.append(ds.select_forms(list(cfg.bc.forms)))
+    train_bc = tuple(by_name[n].select_forms(list(cfg.bc.forms)) if n in by_name else None for n in scenes.names)
+    return Monitor(
+        episodes={"train": training_target_probe(scenes, starts_per_target=mc.starts_per_target,
+                                                 max_steps=mc.max_steps, seed=mc.seed),
+                  "unseen": episodes_probe(unseen, max_steps=mc.max_steps, seed=mc.seed)},
+        accuracy={"bc_train": AccuracyProbe(scenes, train_bc), "bc_heldout": AccuracyProbe(scenes, tuple(heldout))})
+
+
+def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainConfig, seed: int,
+                  monitor: Monitor | None = None) -> None:
     import dvclive
 
     meta = {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
-            "frames_per_unit": cfg.frames_per_unit}
+            "frames_per_unit": cfg.frames_per_unit, "samples_per_unit": cfg.samples_per_unit}
     save_model(out / "model.pt", result.model, meta)
+    timeline: dict[int, list[tuple[str, float]]] = {}
+    for rec in result.history:
+        for k, v in rec.items():
+            if k in ("frames", "phase", "algorithm", "updates") or not isinstance(v, (int, float)):
+                continue
+            timeline.setdefault(int(rec["frames"]), []).append((f"{rec['algorithm']}/{k}", v))
+    for rec in result.quality:  # the monitor's means over scenes, against frames and training seconds
+        for k, v in rec.items():
+            if k == "seconds" or (k.count("/") == 1 and k.split("/")[1] in ("ratio", "success", "accuracy")):
+                timeline.setdefault(int(rec["frames"]), []).append((f"quality/{k.replace('/', '_')}", v))
     with atomic_path(out / "dvclive", directory=True) as tmp:
         live = dvclive.Live(dir=str(tmp), save_dvc_exp=False, dvcyaml=False)
-        for rec in result.history:
-            live.step = int(rec["frames"])
-            for k, v in rec.items():
-                if k in ("frames", "phase", "algorithm", "updates") or not isinstance(v, (int, float)):
-                    continue
+        for frames in sorted(timeline):
+            live.step = frames
+            for name, v in timeline[frames]:
                 if isinstance(v, float) and not math.isfinite(v):
                     continue
-                live.log_metric(f"{rec['algorithm']}/{k}", v, plot=True)
+                live.log_metric(name, v, plot=True)
             live.next_step()
-        live.summary = {"frames": result.phases[-1]["end_frames"],
-                        "wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)}
+        live.summary.update({"frames": result.phases[-1]["end_frames"],
+                             "wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)})
         live.end()
     write_json(out / "phases.json", {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
-                                     "frames_per_unit": cfg.frames_per_unit, "resumed": result.resumed,
+                                     "frames_per_unit": cfg.frames_per_unit,
+                                     "samples_per_unit": cfg.samples_per_unit, "resumed": result.resumed,
                                      "phases": result.phases,
                                      "total_wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)})
+    write_json(out / "quality.json", {"schedule": schedule.name, "seed": seed, "monitor": dataclasses.asdict(cfg.monitor),
+                                      "random_walk": monitor.reference() if monitor is not None else {},
+                                      "records": result.quality})
     plot_curves(out / "curves.png", result.history, result.phases, f"{schedule.name}, seed {seed}")
 
 
@@ -89,19 +136,20 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
         raise ConfigError(f"unknown schedule '{schedule_name}'; valid: {', '.join(sorted(schedules))}")
     built = [n for n in names if (root / "data/scenes" / f"{n}.h5").exists()]
     schedule = parse_schedule(schedule_name, schedules[schedule_name], frames_per_unit=cfg.frames_per_unit,
+                              samples_per_unit=cfg.samples_per_unit,
                               all_scenes=names, built_scenes=built)
-    needs_bc = any(p.algorithm == "bc" for p in schedule.phases)
     for n in schedule.scenes:
-        need = [root / f"data/splits/{n}.json", root / f"data/experts/{n}.h5"]
-        need += [root / f"data/datasets/{n}.npz"] if needs_bc else []
+        need = [root / f"data/splits/{n}.json", root / f"data/experts/{n}.h5", root / f"data/datasets/{n}.npz"]
         for path in need:
             if not path.exists():
                 raise ConfigError(f"{path}: not found; run `dvc repro` for the stages before train")
     scenes = load_scene_set(schedule.scenes, root / "data/scenes", root / "data/splits", root / "data/experts")
-    bc_data = [read_bc_dataset(root / f"data/datasets/{n}.npz") for n in schedule.scenes] if needs_bc else []
+    bc_data = [read_bc_dataset(root / f"data/datasets/{n}.npz") for n in schedule.scenes]
+    monitor = build_monitor(scenes, bc_data, cfg, root / "data/splits", root / "data/experts") \
+        if cfg.monitor.points else None
     resume = root / "models/.resume" / schedule_name / f"seed{seed}.pt"
-    result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume)
-    write_outputs(root / "models" / schedule_name / f"seed{seed}", result, schedule, cfg, seed)
+    result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor)
+    write_outputs(root / "models" / schedule_name / f"seed{seed}", result, schedule, cfg, seed, monitor)
     resume.unlink(missing_ok=True)
     return result
 

@@ -106,14 +106,20 @@ def test_reports_hold_numbers(smoke_repo):
     assert (records.steps >= records.shortest).all() and records.success.any()
     index = (repo / "reports/index.md").read_text()
     assert "Table 1" in index and "IL 2 beats DRL 2" in index
-    for png in ("figure4.png", "generalisation.png", "trajectories.png"):
+    for png in ("figure4.png", "generalisation.png", "trajectories.png", "learning_curves.png"):
         assert (repo / "reports" / png).stat().st_size > 5000
     phases = json.loads((repo / "models/il1_drl1/seed0/phases.json").read_text())
     algos = [p["algorithm"] for p in (phases["phases"] if isinstance(phases, dict) else phases)]
     assert algos == ["bc", "drl"] or algos == ["il", "drl"], algos
     bc, drl = phases["phases"]
     assert 0.0 <= bc["final_accuracy"] <= 1.0 and 0.0 <= drl["final_success"] <= 1.0
-    assert "BC accuracy" in index and "DRL success" in index
+    assert 0.0 <= bc["final_heldout_accuracy"] <= 1.0 and drl["final_length_ratio"] >= 1.0
+    assert "BC acc" in index and "held out" in index and "len/sp" in index and "learning_curves.png" in index
+    # the evaluation-vs-training-time curves: every schedule, both probes, the random walk's level
+    curves = pd.read_csv(repo / "reports/learning_curves.csv")
+    assert set(curves.schedule) == {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1"}
+    assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
+    assert (curves.random_walk > 1.0).all() and (curves.groupby(["schedule", "seed"]).seconds.max() > 0).all()
 
 
 def test_usv_report_holds_numbers(smoke_repo):

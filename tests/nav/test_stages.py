@@ -18,10 +18,11 @@ from tests.nav.conftest import corridor_scene, grid_scene
 
 
 def _build(root):
-    for sc, train, ev in ((grid_scene(dim=8, name="g"), [0, 9, 20, 30], [5]), (corridor_scene(dim=8, name="c"), [0, 4], [2])):
+    for sc, train, ev, starts in ((grid_scene(dim=8, name="g"), [0, 9, 20, 30], [5], [1, 2, 3]),
+                                  (corridor_scene(dim=8, name="c"), [0, 4], [2], [0, 1, 3])):
         write_scene(root / "data/scenes" / f"{sc.name}.h5", sc)
         write_json(root / "data/splits" / f"{sc.name}.json", {"scene": sc.name, "seed": 0, "train_targets": train,
-                                                              "eval_targets": ev, "eval_starts": {}})
+                                                              "eval_targets": ev, "eval_starts": {str(ev[0]): starts}})
         targets = np.array(sorted(train + ev))
         dist = distances_to(sc.graph, targets)
         with h5py.File(root / "data/experts" / f"{sc.name}.h5", "w") as fh:
@@ -57,6 +58,16 @@ def test_datasets_and_train_stage_outputs(tmp_path):
     assert metrics["frames"] == ph["phases"][1]["end_frames"]
     assert (out / "dvclive/plots/metrics/bc/loss.tsv").exists() and (out / "dvclive/plots/metrics/drl/loss.tsv").exists()
     assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    # the monitor: before training and at 10 points per phase (at most one per update), on training and
+    # unseen targets, BC on both
+    q = json.loads((out / "quality.json").read_text())
+    assert len(q["records"]) == 1 + sum(min(10, p["updates"]) for p in ph["phases"])
+    assert q["records"][-1]["frames"] == ph["phases"][1]["end_frames"]
+    assert {"train/ratio", "unseen/ratio", "bc_train/accuracy", "bc_heldout/accuracy"} <= set(q["records"][-1])
+    assert q["random_walk"]["unseen/ratio"] > 1.0 and "unseen/ratio/c" in q["random_walk"]
+    last_bc = [r for r in q["records"] if r["phase"] == 0][-1]
+    assert ph["phases"][0]["final_accuracy"] == last_bc["bc_train/accuracy"]
+    assert (out / "dvclive/plots/metrics/quality/unseen_ratio.tsv").exists() and "train_ratio" in metrics["quality"]
     model = load_model(out / "model.pt")
     assert model.scene_names == ["g", "c"] and model.hidden == 16
     assert not (tmp_path / "models/.resume/il1_drl1/seed0.pt").exists()
