@@ -33,33 +33,46 @@ train:
   - drl1_il1
   - il1_drl1
   datasets_seed: 0
-  frames_per_unit: 300000
+  frames_per_unit: 18432000
+  samples_per_unit: 3000000
   hidden: 512
+  matmul_dtype: bfloat16
   checkpoint_every_s: 60.0
   checkpoint_every_updates: 0
   log_every_updates: 5
   progress: true
+  monitor:
+    points: 10
+    starts_per_target: 10
+    max_steps: 500
+    seed: 0
   env:
     goal_reward: 10.0
     step_reward: -0.01
     collision_penalty: 0.0
     max_episode_steps: 5000
   drl:
-    num_envs_per_scene: 200
+    num_envs_per_scene: 512
+    envs_per_state: 0.0
     t_max: 5
     gamma: 0.99
     entropy_beta: 0.01
-    value_coef: 0.5
-    lr: 0.0007
-    anneal_lr: true
+    value_coef: 0.25
+    lr: 0.001
+    anneal_lr: false
     clip_reward: true
     grad_clip_norm: 40.0
+    grad_clip: global
+    loss_reduction: agent_mean
+    optimizer: rmsprop
+    adam_eps: 1.0e-08
+    first_layer: auto
     rmsprop:
       decay: 0.99
       momentum: 0.0
-      epsilon: 0.1
-      eps_inside_sqrt: true
-      init_square_avg: 1.0
+      epsilon: 1.0e-05
+      eps_inside_sqrt: false
+      init_square_avg: 0.0
   bc:
     batch_size: 4096
     lr: 0.001
@@ -198,7 +211,7 @@ splits:
   seed: 2017
   num_eval_targets: 5
   num_starts: 100
-  num_train_targets: 20
+  num_train_targets: 5
 evaluation:
   seed: 0
   max_steps: 10000

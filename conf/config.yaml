@@ -27,8 +27,9 @@ splits:
   num_eval_targets: 5        # unseen targets per scene (the study: 5)
   num_starts: 100            # random start states per evaluation target (the study: 100)
   # Training targets per scene, drawn from the states that are not evaluation targets;
-  # null means every such state.
-  num_train_targets: 20
+  # null means every such state. Zhu et al. trained 5 per scene (the study does not say); with 20
+  # the default DRL budget did not learn the large scenes (benchmarks/drl_sweep.md).
+  num_train_targets: 5
 
 evaluation:
   seed: 0

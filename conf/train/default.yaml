@@ -3,28 +3,49 @@
 seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
 schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1]   # the keys of `schedules` to train
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
-frames_per_unit: 300000               # 1 budget unit = this many frames (DRL env steps / BC samples). Measured on 2 quiet cores (benchmarks/train_bench.py): DRL 8.4k frames/s, BC 7.7k samples/s in the six-scene setting, so the 30 units of 3 seeds train in about 19 min
+# One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
+# (benchmarks/drl_sweep.md): a DRL unit is 1,200 updates of 6 scenes x 512 agents x 5 steps, after
+# which every default scene's training-target episode length was <= 1.43x the shortest path
+# (1,100 updates left living_room_03 at 5.0x), about 5.5 min on 2 cores; an IL unit is 3M samples,
+# 98.6% optimal actions on the training samples, about 66 s. The 30 units of 3 seeds take ~100 min.
+frames_per_unit: 18432000             # DRL: environment steps per unit
+samples_per_unit: 3000000             # IL: training samples per unit
 hidden: 512                           # Zhu: 512
+matmul_dtype: bfloat16                # training matmuls on the CPU's AMX/AVX512-BF16 units (float32 weights and losses); float32 to compare
 checkpoint_every_s: 60.0              # resume checkpoint at least this often
 checkpoint_every_updates: 0
 log_every_updates: 5
 progress: true                        # tqdm bars with frames/s
+monitor:                              # the network measured during training (pipeline/nav/quality.py): curves and phase ends
+  points: 10                          # measurements per phase, evenly spaced in its budget, plus one before training
+  starts_per_target: 10               # fixed starts per training target and per unseen evaluation target
+  max_steps: 500                      # probe episode cap (the evaluation's is 10,000)
+  seed: 0
 env:
   goal_reward: 10.0                   # original
   step_reward: -0.01                  # original
   collision_penalty: 0.0              # original: none
   max_episode_steps: 5000             # original training cap
 drl:
-  num_envs_per_scene: 200             # B = 6 scenes x 200 agents stepping together
+  # Chosen by measured time-to-quality (benchmarks/drl_sweep.md); Zhu's exact flags: train=zhu.
+  num_envs_per_scene: 512             # agents per scene stepping together: more agents, more goal-reaching episodes per update (64 -> 128 -> 256 -> 512 learned ever sooner)
+  envs_per_state: 0.0                 # > 0: scenes get agents in proportion to their states (measured: small scenes then lag)
   t_max: 5                            # original
   gamma: 0.99                         # original
   entropy_beta: 0.01                  # original
-  value_coef: 0.5
-  lr: 7.0e-4                          # original; annealed linearly to 0 over the phase's budget
-  anneal_lr: true
+  value_coef: 0.25                    # Zhu's value loss 0.5 * tf.nn.l2_loss(R - V) = 0.25 * sum (R - V)^2
+  lr: 1.0e-3                          # constant: 3e-3 left the policy uniform, 1e-3 learned
+  anneal_lr: false
   clip_reward: true                   # original: rewards clipped to [-1, 1] in training
   grad_clip_norm: 40.0                # original
-  rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 0.1, eps_inside_sqrt: true, init_square_avg: 1.0}   # original
+  grad_clip: global                   # global | per_variable (the original's tf.clip_by_norm per variable)
+  loss_reduction: agent_mean          # agent_mean (sum over t, mean over agents) | frame_mean
+  optimizer: rmsprop                  # rmsprop (flags below) | adam (measured: learns like rmsprop, less stably)
+  adam_eps: 1.0e-8
+  first_layer: auto                   # tables | frames | auto (frames when an update has fewer frames than the scenes have states)
+  # torch-style RMSProp: the step no longer shrinks with the gradient's scale, as the original's
+  # (square average initialised to 1, eps 0.1 inside the root) does
+  rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 1.0e-5, eps_inside_sqrt: false, init_square_avg: 0.0}
 bc:
   batch_size: 4096                    # one scene per minibatch; large batches amortise the first layer (2.5k vs 0.47k samples/s at 1024)
   lr: 1.0e-3

@@ -4,9 +4,11 @@ defaults:
   - _self_
 seeds: [0]
 frames_per_unit: 2000
+samples_per_unit: 2000
 hidden: 64
 progress: false
 checkpoint_every_s: 5.0
 env: {max_episode_steps: 200}
 drl: {num_envs_per_scene: 16}
 bc: {batch_size: 128}
+monitor: {points: 2, starts_per_target: 2, max_steps: 100}
