@@ -5,8 +5,9 @@ schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1]   # the keys of `sche
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
 # One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
 # (benchmarks/drl_sweep.md): a DRL unit is 1,200 updates of 6 scenes x 512 agents x 5 steps, after
-# which every default scene's training-target episode length was <= 1.43x the shortest path
-# (1,100 updates left living_room_03 at 5.0x), about 5.5 min on 2 cores; an IL unit is 3M samples,
+# which every default scene's training-target episode length was <= 1.43x the shortest path in the
+# sweep (1,100 updates left living_room_03 at 5.0x; through the pipeline, seed 0, bedroom_04 ended
+# at 8.5x), about 5.5 min on 2 cores; an IL unit is 3M samples,
 # 98.6% optimal actions on the training samples, about 66 s. The 30 units of 3 seeds take ~100 min.
 frames_per_unit: 18432000             # DRL: environment steps per unit
 samples_per_unit: 3000000             # IL: training samples per unit
