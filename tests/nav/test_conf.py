@@ -29,11 +29,24 @@ def test_study_schedules_compose_and_validate(tmp_path):
     scenes = ["a", "b"]
     units = {}
     for n in NAMES:
-        s = parse_schedule(n, cfg["schedules"][n], frames_per_unit=tc.frames_per_unit, all_scenes=scenes)
-        units[n] = [(p.algorithm, p.frames // tc.frames_per_unit) for p in s.phases]
+        s = parse_schedule(n, cfg["schedules"][n], frames_per_unit=tc.frames_per_unit,
+                           samples_per_unit=tc.samples_per_unit, all_scenes=scenes)
+        units[n] = [(p.algorithm, p.frames // (tc.samples_per_unit if p.algorithm == "bc" else tc.frames_per_unit))
+                    for p in s.phases]
     assert units == {"drl1": [("drl", 1)], "il1": [("bc", 1)], "drl2": [("drl", 2)], "il2": [("bc", 2)],
                      "drl1_il1": [("drl", 1), ("bc", 1)], "il1_drl1": [("bc", 1), ("drl", 1)]}
-    assert tc.drl.rmsprop.epsilon == 0.1 and tc.drl.t_max == 5 and tc.env.max_episode_steps == 5000
+    assert tc.drl.t_max == 5 and tc.drl.gamma == 0.99 and tc.env.max_episode_steps == 5000
+    assert tc.drl.rmsprop.init_square_avg == 0.0 and not tc.drl.rmsprop.eps_inside_sqrt  # torch-style RMSProp
+
+
+def test_zhu_flag_set_composes_to_the_original_settings(tmp_path):
+    tc = train_config(_compose(tmp_path, ["train=zhu"])["train"])
+    d = tc.drl
+    assert (d.value_coef, d.grad_clip, d.grad_clip_norm, d.loss_reduction, d.optimizer) == \
+        (0.25, "per_variable", 40.0, "agent_mean", "rmsprop")
+    assert (d.lr, d.anneal_lr, d.t_max, d.gamma, d.entropy_beta) == (7e-4, True, 5, 0.99, 0.01)
+    r = d.rmsprop
+    assert (r.decay, r.epsilon, r.eps_inside_sqrt, r.init_square_avg, r.momentum) == (0.99, 0.1, True, 1.0, 0.0)
 
 
 def test_smoke_train_config_and_override(tmp_path):
