@@ -66,8 +66,10 @@ def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSe
 
 
 def _save(path: Path, obj: dict[str, Any]) -> None:
-    with atomic_path(path) as tmp:
-        torch.save(obj, tmp)
+    # Through a file object: given a path, torch.save names the zip's root folder after the (here
+    # temporary) file, so equal weights would get different bytes and rerun every stage downstream.
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        torch.save(obj, fh)
 
 
 def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:

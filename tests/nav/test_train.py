@@ -192,3 +192,15 @@ def test_resume_after_a_real_sigkill(tmp_path, delay_s, uninterrupted_kill_sched
     assert resumed.resumed
     assert same(weights(resumed.model), weights(full.model))
     assert [p["frames"] for p in resumed.phases] == [p["frames"] for p in full.phases]
+
+
+def test_equal_weights_give_equal_model_bytes(tmp_path):
+    from pipeline.nav.train import save_model
+
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "bc", "budget": {"frames": 32}}])
+    a = run_schedule(s, ss, data, tiny_cfg(), seed=1)
+    b = run_schedule(s, ss, data, tiny_cfg(), seed=1)
+    save_model(tmp_path / "x" / "model.pt", a.model, {"seed": 1})
+    save_model(tmp_path / "y" / "model.pt", b.model, {"seed": 1})
+    assert (tmp_path / "x/model.pt").read_bytes() == (tmp_path / "y/model.pt").read_bytes()
