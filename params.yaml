@@ -33,7 +33,7 @@ train:
   - drl1_il1
   - il1_drl1
   datasets_seed: 0
-  frames_per_unit: 18432000
+  frames_per_unit: 21504000
   samples_per_unit: 3000000
   hidden: 512
   matmul_dtype: bfloat16

@@ -166,7 +166,8 @@ def main() -> None:
     ap.add_argument("--targets", type=int, default=5)
     ap.add_argument("--goal", type=float, default=1.5)
     ap.add_argument("--b-seconds", type=float, default=300.0, help="limit for (b)")
-    ap.add_argument("--a-seconds", type=float, default=300.0, help="run time of (a)")
+    ap.add_argument("--a-seconds", type=float, default=450.0,
+                    help="run time of (a); to show a ratio of 20x it must exceed 20 x (b)'s time-to-quality")
     ap.add_argument("--snap", type=float, default=5.0, help="snapshot interval, wall seconds")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--seed", type=int, default=0)

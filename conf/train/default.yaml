@@ -4,12 +4,12 @@ seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
 schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1]   # the keys of `schedules` to train
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
 # One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
-# (benchmarks/drl_sweep.md): a DRL unit is 1,200 updates of 6 scenes x 512 agents x 5 steps, after
-# which every default scene's training-target episode length was <= 1.43x the shortest path in the
-# sweep (1,100 updates left living_room_03 at 5.0x; through the pipeline, seed 0, bedroom_04 ended
-# at 8.5x), about 5.5 min on 2 cores; an IL unit is 3M samples,
-# 98.6% optimal actions on the training samples, about 66 s. The 30 units of 3 seeds take ~100 min.
-frames_per_unit: 18432000             # DRL: environment steps per unit
+# (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two
+# sets of 5 training targets per scene, every default scene's training-target episode length was
+# <= 2x the shortest path after 1,200 and after 1,300 updates (<= 1.43x and <= 1.36x at 1,200 and
+# 1,400); about 6.5 min on 2 cores. An IL unit is 3M samples: 98.6-98.9% BC accuracy, about 65 s.
+# The 30 units of 3 seeds train in about 2 hours.
+frames_per_unit: 21504000             # DRL: environment steps per unit (1,400 updates of 15,360 frames)
 samples_per_unit: 3000000             # IL: training samples per unit
 hidden: 512                           # Zhu: 512
 matmul_dtype: bfloat16                # training matmuls on the CPU's AMX/AVX512-BF16 units (float32 weights and losses); float32 to compare
