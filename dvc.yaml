@@ -13,6 +13,11 @@ stages:
         - pipeline/scenes/miniworld_source.py
         - pipeline/scenes/encoders.py
         - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/__init__.py
+        - pipeline/seeding.py
+        - pipeline/stages/common.py
         - data/${scenes.source}
       params:
         - scenes.source
@@ -28,6 +33,12 @@ stages:
       deps:
         - pipeline/stages/splits.py
         - pipeline/splits.py
+        - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/seeding.py
+        - pipeline/stages/common.py
         - data/scenes/${item}.h5
       params:
         - splits
@@ -42,6 +53,10 @@ stages:
         - pipeline/stages/experts.py
         - pipeline/experts.py
         - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/stages/common.py
         - data/scenes/${item}.h5
         - data/splits/${item}.json
       params:
@@ -57,6 +72,12 @@ stages:
       deps:
         - pipeline/stages/scene_look.py
         - pipeline/scenes/look.py
+        - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/scenes/miniworld_source.py
+        - pipeline/stages/common.py
         - data/scenes/${item}.h5
       outs:
         - reports/scenes/${item}
@@ -69,6 +90,11 @@ stages:
         - pipeline/stages/datasets.py
         - pipeline/nav/datasets.py
         - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/seeding.py
+        - pipeline/stages/common.py
         - data/scenes/${item}.h5
         - data/experts/${item}.h5
         - data/splits/${item}.json
@@ -96,6 +122,12 @@ stages:
       - pipeline/nav/quality.py
       - pipeline/evaluation.py
       - pipeline/stages/experts.py
+      - pipeline/experts.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/stages/common.py
       - data/scenes
       - data/splits
       - data/experts
@@ -136,6 +168,20 @@ stages:
       - pipeline/stages/evaluate.py
       - pipeline/evaluation.py
       - pipeline/nav/model.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/nav/a2c.py
+      - pipeline/nav/bc.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/quality.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/train.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/seeding.py
+      - pipeline/splits.py
+      - pipeline/stages/common.py
       - models/${item.schedule}/seed${item.seed}/model.pt
       - models/${item.schedule}/seed${item.seed}/phases.json
       - models/${item.schedule}/seed${item.seed}/quality.json
@@ -153,6 +199,22 @@ stages:
       cmd: python -m pipeline.stages.evaluate --schedule ${item} --seed 0
       deps:
         - pipeline/stages/evaluate.py
+        - pipeline/evaluation.py
+        - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/nav/a2c.py
+        - pipeline/nav/bc.py
+        - pipeline/nav/datasets.py
+        - pipeline/nav/env.py
+        - pipeline/nav/model.py
+        - pipeline/nav/quality.py
+        - pipeline/nav/schedule.py
+        - pipeline/nav/train.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/seeding.py
+        - pipeline/splits.py
+        - pipeline/stages/common.py
         - data/scenes
         - data/splits
       params:
@@ -169,6 +231,22 @@ stages:
         - pipeline/stages/generalise.py
         - pipeline/generalisation.py
         - pipeline/evaluation.py
+        - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/nav/a2c.py
+        - pipeline/nav/bc.py
+        - pipeline/nav/datasets.py
+        - pipeline/nav/env.py
+        - pipeline/nav/model.py
+        - pipeline/nav/quality.py
+        - pipeline/nav/schedule.py
+        - pipeline/nav/train.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/seeding.py
+        - pipeline/splits.py
+        - pipeline/stages/common.py
+        - pipeline/stages/evaluate.py
         - models/${generalisation.schedule}/seed${item}/model.pt
         - data/scenes
         - data/splits
@@ -185,6 +263,15 @@ stages:
       - pipeline/report.py
       - pipeline/metrics.py
       - pipeline/generalisation.py
+      - pipeline/__init__.py
+      - pipeline/evaluation.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/nav/model.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/splits.py
+      - pipeline/stages/common.py
       - evaluations
       - data/scenes
     params:
@@ -237,6 +324,13 @@ stages:
       - pipeline/usv/__init__.py
       - pipeline/usv/env.py
       - pipeline/usv/expert.py
+      - pipeline/__init__.py
+      - pipeline/io.py
+      - pipeline/params.py
+      - pipeline/usv/fisher.py
+      - pipeline/usv/gail.py
+      - pipeline/usv/policy.py
+      - pipeline/usv/trpo.py
     params:
       - usv.seed
       - usv.env
@@ -260,6 +354,13 @@ stages:
       - pipeline/usv/policy.py
       - pipeline/usv/trpo.py
       - pipeline/usv/gail.py
+      - pipeline/__init__.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/stages/common.py
+      - pipeline/usv/fisher.py
       - data/usv/demos   # read by GAIL runs only; TRPO runs list it too (one matrix)
     params:
       - usv.env
@@ -279,6 +380,16 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/evaluate.py
+      - pipeline/__init__.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/stages/common.py
+      - pipeline/stages/usv_demos.py
+      - pipeline/usv/fisher.py
+      - pipeline/usv/gail.py
+      - pipeline/usv/trpo.py
       - models/usv
     params:
       - usv.setups
@@ -297,6 +408,22 @@ stages:
       - pipeline/stages/usv_report.py
       - pipeline/usv/report.py
       - pipeline/usv/evaluate.py
+      - pipeline/__init__.py
+      - pipeline/graph.py
+      - pipeline/io.py
+      - pipeline/params.py
+      - pipeline/scenes/contract.py
+      - pipeline/stages/common.py
+      - pipeline/stages/usv_demos.py
+      - pipeline/stages/usv_evaluate.py
+      - pipeline/stages/usv_train.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/env.py
+      - pipeline/usv/expert.py
+      - pipeline/usv/fisher.py
+      - pipeline/usv/gail.py
+      - pipeline/usv/policy.py
+      - pipeline/usv/trpo.py
       - data/usv/evaluation.json
     params:
       - usv.report

@@ -1,0 +1,77 @@
+"""Every stage's code is a dependency of that stage: the pipeline modules its command imports,
+transitively (module-level and function-level imports alike), are listed in its dvc.yaml deps,
+so editing any of them reruns the stage (a file or a folder above it counts)."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _module_file(name: str) -> Path | None:
+    parts = name.split(".")
+    f = ROOT.joinpath(*parts).with_suffix(".py")
+    if f.exists():
+        return f
+    init = ROOT.joinpath(*parts) / "__init__.py"
+    return init if init.exists() else None
+
+
+def _imports(path: Path) -> set[str]:
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("pipeline")}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("pipeline") and node.level == 0:
+            out.add(node.module)
+            out |= {f"{node.module}.{a.name}" for a in node.names}  # `from pipeline import report`
+    return out
+
+
+def import_closure(module: str) -> set[str]:
+    """Repository-relative files of ``module`` and every pipeline module it imports, transitively
+    (package ``__init__`` files without code of their own are left out)."""
+    seen: set[Path] = set()
+    todo = [module]
+    while todo:
+        f = _module_file(todo.pop())
+        if f is None or f in seen:
+            continue
+        seen.add(f)
+        todo += sorted(_imports(f))
+    return {str(f.relative_to(ROOT)) for f in seen if not (f.name == "__init__.py" and _only_docstring(f))}
+
+
+def _only_docstring(path: Path) -> bool:
+    body = ast.parse(path.read_text()).body
+    return all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant) for n in body)
+
+
+def _covered(path: str, deps: list[str]) -> bool:
+    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+def test_every_stage_depends_on_its_import_closure():
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    missing = {}
+    for name, st in stages.items():
+        body = st.get("do", st)
+        cmd = body["cmd"]
+        mod = re.search(r"python -m (pipeline\.stages\.\w+)", cmd).group(1)
+        deps = [str(d) for d in body.get("deps", [])]
+        lacking = sorted(f for f in import_closure(mod) if not _covered(f, deps) and "${" not in f)
+        if lacking:
+            missing[name] = lacking
+    assert not missing, "stages whose deps miss code they import: " + "; ".join(
+        f"{k}: {', '.join(v)}" for k, v in missing.items())
+
+
+def test_closure_follows_function_level_imports():
+    closure = import_closure("pipeline.stages.train")
+    assert "pipeline/stages/train.py" in closure and "pipeline/nav/quality.py" in closure
+    assert "pipeline/stages/experts.py" in closure  # imported inside a function
