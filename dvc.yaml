@@ -183,8 +183,6 @@ stages:
       - pipeline/splits.py
       - pipeline/stages/common.py
       - models/${item.schedule}/seed${item.seed}/model.pt
-      - models/${item.schedule}/seed${item.seed}/phases.json
-      - models/${item.schedule}/seed${item.seed}/quality.json
       - data/scenes
       - data/splits
     params:
@@ -273,6 +271,7 @@ stages:
       - pipeline/splits.py
       - pipeline/stages/common.py
       - evaluations
+      - models    # phases.json and quality.json of every train stage (the training section and curves)
       - data/scenes
     params:
       - scenes.names

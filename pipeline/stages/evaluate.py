@@ -122,17 +122,6 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     extra = {"schedule": args.schedule, "seed": args.seed, "wall_seconds": round(wall, 2),
              "agent_steps": int(records.steps.sum())}
-    phases = model_path.parent / "phases.json"
-    if phases.exists():  # carried along so that the report reads evaluations/ only
-        import json
-
-        data = json.loads(phases.read_text())
-        extra["train_phases"] = data["phases"] if isinstance(data, dict) else data
-    quality = model_path.parent / "quality.json"
-    if quality.exists():  # the training monitor's curve, for the report's evaluation-vs-time figure
-        import json
-
-        extra["train_quality"] = json.loads(quality.read_text())
     write_records(Path("evaluations") / args.schedule / f"seed{args.seed}", records, extra)
     print(f"evaluate {args.schedule} seed {args.seed}: success {records.success.mean():.1%}, "
           f"avg steps {records.steps.mean():.1f}, {records.steps.sum() / wall:,.0f} agent-steps/s")

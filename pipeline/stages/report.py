@@ -2,7 +2,7 @@
 
     python -m pipeline.stages.report
         reads  evaluations/*/seed*/{episodes.csv,summary.json}, evaluations/generalisation/seed*/,
-               data/scenes/*.h5 (attributes, maps)
+               models/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps)
         writes reports/table1.{csv,md}, reports/figure4.png, reports/absolute.md,
                reports/generalisation.{csv,md,png}, reports/trajectories.png,
                reports/metrics.json, reports/index.md
@@ -49,8 +49,26 @@ def read_summaries(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int
     return pd.DataFrame(rows)
 
 
+def read_training(models_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    """One row per trained model: its phases.json phases and its quality.json monitor (read from
+    the train stages' outputs; the evaluate stage does not depend on them, so their wall-clock
+    figures never make an evaluation rerun)."""
+    rows = []
+    for sched in schedules:
+        for seed in seeds:
+            d = models_dir / sched / f"seed{seed}"
+            row: dict[str, Any] = {"schedule": sched, "seed": seed}
+            if (d / "phases.json").exists():
+                data = json.loads((d / "phases.json").read_text())
+                row["train_phases"] = data["phases"] if isinstance(data, dict) else data
+            if (d / "quality.json").exists():
+                row["train_quality"] = json.loads((d / "quality.json").read_text())
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def training_phases(summaries: pd.DataFrame) -> pd.DataFrame:
-    """Training wall time and end state per phase, as the evaluate stage carried them over."""
+    """Training wall time and end state per phase, one row per (schedule, seed, phase)."""
     rows = []
     for s in summaries.itertuples():
         phases = getattr(s, "train_phases", None)  # NaN for the reference policies
@@ -133,8 +151,9 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     fig4 = rp.figure4_data(records, n_boot=int(get(params, "report.bootstrap")))
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / "evaluations", schedules, seeds)
-    phases = training_phases(summaries)
-    curves = rp.curves_data(summaries)
+    training = read_training(root / "models", schedules, seeds)
+    phases = training_phases(training)
+    curves = rp.curves_data(training)
     facts = scene_facts(root / "data/scenes", names)
     gen_frames = []
     traces: list[dict] = []

@@ -163,3 +163,16 @@ def test_a_new_schedule_is_an_override_not_code(smoke_repo):
         assert [p["algorithm"] for p in phases] == ["bc"] and phases[0]["frames"] >= 3 * 2000
     finally:
         (repo / "params.yaml").write_text(before)
+
+
+def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
+    # equal weights give equal model.pt bytes, and the evaluate stage does not read the files that
+    # hold wall-clock figures (phases.json, quality.json), so only the report reruns
+    repo, _ = smoke_repo
+    before = (repo / "models/drl1/seed0/model.pt").read_bytes()
+    _dvc(repo, "repro", "-f", "-s", "train@drl1-0")  # -s: this stage only, not its upstream
+    assert (repo / "models/drl1/seed0/model.pt").read_bytes() == before
+    status = json.loads(_dvc(repo, "status", "--json"))
+    assert "evaluate@drl1-0" not in status and "generalise@0" not in status, sorted(status)
+    out = _dvc(repo, "repro")
+    assert "Running stage 'evaluate@" not in out and "Running stage 'report'" in out, out[-2000:]
