@@ -109,23 +109,47 @@ def _interval(table: pd.DataFrame, sched: str, stat: str) -> tuple[float, float,
     return float(r[stat]), float(r[f"{stat}_lo"]), float(r[f"{stat}_hi"])
 
 
+VERDICT_RULE = (
+    "Verdicts: **reproduced** when our 95% intervals of the two schedules are separated in the "
+    "study's direction, **not reproduced** when they are separated the other way, **inconclusive** "
+    "when they overlap (or a schedule has a single seed); for \"close to\", reproduced when our "
+    "interval lies within 15% of DRL 1, not reproduced when it lies wholly outside, else inconclusive.")
+
+
+def verdict(a: tuple[float, float, float], b: tuple[float, float, float], *, less: bool, seeds_ok: bool = True) -> str:
+    """Three-way verdict of the claim "a < b" (``less``) or "a > b" from (value, lo, hi) intervals."""
+    if not seeds_ok:
+        return "inconclusive"
+    below, above = a[2] < b[1], a[1] > b[2]  # a's interval wholly below / above b's
+    if (below and less) or (above and not less):
+        return "reproduced"
+    if below or above:
+        return "not reproduced"
+    return "inconclusive"
+
+
+def close_verdict(v: tuple[float, float, float], *, target: float = 100.0, tol: float = 0.15) -> str:
+    """Three-way verdict of "v is within ``tol`` of ``target``" from a (value, lo, hi) interval."""
+    lo, hi = target * (1 - tol), target * (1 + tol)
+    if lo <= v[1] and v[2] <= hi:
+        return "reproduced"
+    if v[2] < lo or v[1] > hi:
+        return "not reproduced"
+    return "inconclusive"
+
+
 def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[dict[str, str]]:
-    """Each claim of the study, with our numbers beside the study's and a verdict:
-    "reproduced" (holds and the 95% intervals over seeds separate; needs at least 2 seeds per
-    schedule), "direction only" (the point estimates agree but the intervals overlap, or there
-    is one seed), "not reproduced", or "not run"."""
+    """Each claim of the study, with our numbers beside the study's and a three-way verdict
+    (:data:`VERDICT_RULE`), or "not run"."""
     seeds = seeds or {}
 
     def compare(a: str, b: str, stat: str, text: str, study: str, less: bool = True) -> dict[str, str]:
         ia, ib = _interval(table, a, stat), _interval(table, b, stat)
         if ia is None or ib is None:
             return {"claim": text, "study": study, "ours": "-", "verdict": "not run"}
-        holds = ia[0] < ib[0] if less else ia[0] > ib[0]
-        separate = ia[2] < ib[1] if less else ia[1] > ib[2]
-        separate = separate and min(seeds.get(a, 2), seeds.get(b, 2)) >= 2
-        verdict = "reproduced" if holds and separate else ("direction only" if holds else "not reproduced")
+        ok = min(seeds.get(a, 2), seeds.get(b, 2)) >= 2
         ours = f"{label(a)} {ia[0]:.1f} [{ia[1]:.1f}, {ia[2]:.1f}] vs {label(b)} {ib[0]:.1f} [{ib[1]:.1f}, {ib[2]:.1f}]"
-        return {"claim": text, "study": study, "ours": ours, "verdict": verdict}
+        return {"claim": text, "study": study, "ours": ours, "verdict": verdict(ia, ib, less=less, seeds_ok=ok)}
 
     out = [
         compare("il2", "drl2", "mean", "IL 2 beats DRL 2 in average steps", "71.6 vs 98.5"),
@@ -133,14 +157,13 @@ def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[
         compare("drl1_il1", "drl1", "mean", "DRL 1 + IL 1 is worse than DRL 1", "290.2 vs 100", less=False),
     ]
     close = _interval(table, "il1_drl1", "mean")
+    text = "IL 1 + DRL 1 is close to DRL 1 (within 15%)"
     if close is None:
-        out.append({"claim": "IL 1 + DRL 1 is close to DRL 1", "study": "112.8 vs 100", "ours": "-", "verdict": "not run"})
+        out.append({"claim": text, "study": "112.8 vs 100", "ours": "-", "verdict": "not run"})
     else:
-        v, lo, hi = close
-        ok = (lo <= 100.0 <= hi or abs(v - 100.0) <= 15.0)
-        out.append({"claim": "IL 1 + DRL 1 is close to DRL 1 (within 15 % or interval covers 100)",
-                    "study": "112.8 vs 100", "ours": f"{v:.1f} [{lo:.1f}, {hi:.1f}]",
-                    "verdict": "reproduced" if ok else "not reproduced"})
+        ok = seeds.get("il1_drl1", 2) >= 2
+        out.append({"claim": text, "study": "112.8 vs 100", "ours": f"{close[0]:.1f} [{close[1]:.1f}, {close[2]:.1f}]",
+                    "verdict": close_verdict(close) if ok else "inconclusive"})
     out.append(compare("il2", "drl2", "min", "IL's minimum steps are far below DRL's (IL 2 vs DRL 2)", "20.1 vs 81.6"))
     out.append(compare("il1", "drl1", "min", "IL's minimum steps are far below DRL's (IL 1 vs DRL 1)", "38.4 vs 100"))
     return out
@@ -149,7 +172,7 @@ def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[
 def claims_markdown(rows: Sequence[Mapping[str, str]]) -> str:
     lines = ["| claim of the study | study | ours (mean [95% interval]) | verdict |", "|---|---|---|---|"]
     lines += [f"| {r['claim']} | {r['study']} | {r['ours']} | **{r['verdict']}** |" for r in rows]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n\n" + VERDICT_RULE + "\n"
 
 
 def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
