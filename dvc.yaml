@@ -290,6 +290,8 @@ stages:
           cache: false
       - reports/table1.md:
           cache: false
+      - reports/table1_other_reading.csv:
+          cache: false
       - reports/figure4.csv:
           cache: false
       - reports/absolute.md:

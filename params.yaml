@@ -224,3 +224,4 @@ generalisation:
   traces_per_scene: 2
 report:
   bootstrap: 1000
+  failures: cap

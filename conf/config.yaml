@@ -47,3 +47,4 @@ generalisation:
 
 report:
   bootstrap: 1000            # bootstrap resamples for the 95% intervals over seeds
+  failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both

@@ -12,6 +12,11 @@ Table 1 of the study, per schedule and scene, over the scene's unseen targets:
 3. each divided by DRL 1's value for that scene, times 100;
 4. averaged over scenes.
 
+How failures count is a choice the study does not state (``failures``): ``cap`` (the default, as
+Zhu's evaluation averages) counts a failed trial at the step cap, so with failures present a cell
+is dominated by cap x failure rate; ``successes`` averages the successful trials only (a target
+with no success drops out of that scene's statistics), to be read beside the failure rate.
+
 Across seeds, a cell is the mean over seeds of the per-seed statistic (step 2), normalised by
 DRL 1's seed-mean; the 95% interval is a percentile bootstrap that resamples each schedule's
 seeds independently (DRL 1's denominator included).
@@ -35,21 +40,31 @@ def check_records(df: pd.DataFrame) -> None:
         raise ValueError(f"evaluation records lack columns {missing}; expected {list(RECORD_COLUMNS)}")
 
 
-def per_target(df: pd.DataFrame) -> pd.DataFrame:
-    """Average steps, success rate and failure flag per (schedule, seed, scene, target)."""
+FAILURE_READINGS = ("cap", "successes")
+
+
+def per_target(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
+    """Average steps, success rate and failure flag per (schedule, seed, scene, target); with
+    ``failures="successes"`` the average is over successful trials only (NaN if there are none)."""
     check_records(df)
-    g = df.groupby(["schedule", "seed", "scene", "target"], sort=True)
-    out = g.agg(avg_steps=("steps", "mean"), success_rate=("success", "mean"), trials=("steps", "size")).reset_index()
+    if failures not in FAILURE_READINGS:
+        raise ValueError(f"report.failures: {failures!r}; valid: {', '.join(FAILURE_READINGS)}")
+    d = df.assign(ok_steps=df["steps"].where(df["success"].astype(bool)))
+    g = d.groupby(["schedule", "seed", "scene", "target"], sort=True)
+    out = g.agg(avg_steps=("steps" if failures == "cap" else "ok_steps", "mean"), success_rate=("success", "mean"),
+                trials=("steps", "size")).reset_index()
     out["pair_failed"] = out["success_rate"] < 0.5  # more than 50% of the trials failed
     return out
 
 
-def scene_stats(df: pd.DataFrame) -> pd.DataFrame:
+def scene_stats(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
     """Max / min / mean / std over targets of the per-target average steps, per
-    (schedule, seed, scene). The standard deviation is the population one (ddof = 0)."""
-    pt = per_target(df)
+    (schedule, seed, scene), targets without a value (no success, ``failures="successes"``) left
+    out. The standard deviation is the population one (ddof = 0)."""
+    pt = per_target(df, failures)
     g = pt.groupby(["schedule", "seed", "scene"], sort=True)["avg_steps"]
-    return g.agg(max="max", min="min", mean="mean", std=lambda x: float(np.std(x, ddof=0))).reset_index()
+    return g.agg(max="max", min="min", mean="mean",
+                 std=lambda x: float(np.std(x.dropna(), ddof=0)) if x.notna().any() else float("nan")).reset_index()
 
 
 def _normalised_table(stats: pd.DataFrame, baseline: str) -> pd.DataFrame:
@@ -63,10 +78,11 @@ def _normalised_table(stats: pd.DataFrame, baseline: str) -> pd.DataFrame:
 
 
 def table1(df: pd.DataFrame, baseline: str = "drl1", *, n_boot: int = 1000, seed: int = 0,
-           order: Sequence[str] | None = None) -> pd.DataFrame:
+           order: Sequence[str] | None = None, failures: str = "cap") -> pd.DataFrame:
     """The study's Table 1 with bootstrap intervals: one row per schedule, columns
-    ``<stat>``, ``<stat>_lo``, ``<stat>_hi`` for stat in max, min, mean, std."""
-    stats = scene_stats(df)
+    ``<stat>``, ``<stat>_lo``, ``<stat>_hi`` for stat in max, min, mean, std, and
+    ``failure_rate`` (the share of failed trials, mean over seeds and scenes)."""
+    stats = scene_stats(df, failures)
     point = _normalised_table(stats, baseline)
     rng = np.random.default_rng(seed)
     seeds = {s: np.array(sorted(stats.loc[stats.schedule == s, "seed"].unique())) for s in stats.schedule.unique()}
@@ -88,6 +104,8 @@ def table1(df: pd.DataFrame, baseline: str = "drl1", *, n_boot: int = 1000, seed
     for stat in STATS:
         table[f"{stat}_lo"] = lo[stat]
         table[f"{stat}_hi"] = hi[stat]
+    fr = (1.0 - df["success"].astype(float)).groupby([df["schedule"], df["seed"], df["scene"]]).mean()
+    table["failure_rate"] = fr.groupby(level=["schedule", "scene"]).mean().groupby(level="schedule").mean()
     if order is not None:
         table = table.reindex([s for s in order if s in table.index])
     return table

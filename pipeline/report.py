@@ -40,15 +40,18 @@ def _cell(row: pd.Series, stat: str) -> str:
 
 def table1_markdown(table: pd.DataFrame, seeds: Mapping[str, int]) -> str:
     """Our Table 1 (mean [95% interval] over seeds) with the study's value beside each cell."""
-    head = "| schedule | seeds | " + " | ".join(f"{STAT_LABELS[s]} (ours) | (study)" for s in STATS) + " |"
-    sep = "|" + "---|" * (2 + 2 * len(STATS))
+    head = "| schedule | seeds | " + " | ".join(f"{STAT_LABELS[s]} (ours) | (study)" for s in STATS) + \
+        " | failed trials |"
+    sep = "|" + "---|" * (3 + 2 * len(STATS))
     lines = [head, sep]
     for sched, row in table.iterrows():
         study = STUDY_TABLE1.get(sched)
         cells = []
         for i, stat in enumerate(STATS):
             cells += [_cell(row, stat), f"{study[i]:.1f}" if study else "-"]
-        lines.append(f"| {label(sched)} | {seeds.get(sched, 0)} | " + " | ".join(cells) + " |")
+        fr = row.get("failure_rate", float("nan"))
+        lines.append(f"| {label(sched)} | {seeds.get(sched, 0)} | " + " | ".join(cells) +
+                     (f" | {fr:.1%} |" if np.isfinite(fr) else " | - |"))
     return "\n".join(lines) + "\n"
 
 

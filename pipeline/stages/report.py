@@ -27,6 +27,10 @@ from pipeline.params import ConfigError, get, load_params
 from pipeline.stages.common import cli
 
 
+READINGS = {"cap": "a failed trial counts at the step cap (as the study most likely counted)",
+            "successes": "over successful trials only (read beside the failed trials)"}
+
+
 def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
     frames = []
     for sched in list(schedules) + list(rp.REFERENCES):
@@ -147,7 +151,11 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         raise ConfigError("Table 1 is normalised by schedule 'drl1', which is not in schedules")
     order = schedules + list(rp.REFERENCES)
     records = read_records(root / "evaluations", schedules, seeds)
-    table = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order)
+    reading = str(get(params, "report.failures"))
+    other = "successes" if reading == "cap" else "cap"
+    table = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order, failures=reading)
+    table_other = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order,
+                         failures=other)
     fig4 = rp.figure4_data(records, n_boot=int(get(params, "report.bootstrap")))
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / "evaluations", schedules, seeds)
@@ -172,7 +180,14 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         table.to_csv(tmp / "table1.csv", float_format="%.2f")
         seeds_per = records.groupby("schedule")["seed"].nunique().to_dict()
         t1_md = rp.table1_markdown(table, seeds_per)
-        (tmp / "table1.md").write_text("# Table 1: unseen targets, normalised so that DRL 1 = 100\n\n" + t1_md)
+        other_md = rp.table1_markdown(table_other, seeds_per)
+        table_other.to_csv(tmp / "table1_other_reading.csv", float_format="%.2f")
+        (tmp / "table1.md").write_text(
+            "# Table 1: unseen targets, normalised so that DRL 1 = 100\n\n"
+            f"Failures: {READINGS[reading]} (`report.failures: {reading}`).\n\n" + t1_md +
+            f"\n## The other reading: {READINGS[other]}\n\n" + other_md)
+        t1_md = (f"Failures: {READINGS[reading]} (`report.failures: {reading}`).\n\n" + t1_md +
+                 f"\nThe other reading, {READINGS[other]}:\n\n" + other_md)
         rp.plot_figure4(fig4, order, tmp / "figure4.png")
         fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
         abs_md = rp.absolute_markdown(records, order)
@@ -253,7 +268,7 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
                   f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
     lines += ["", "## Table 1", "", "Mean over seeds [95% bootstrap interval], normalised per scene so that DRL 1 = 100, "
-              "then averaged over scenes; the study's value beside each cell. A failed trial counts at the step cap.", "",
+              "then averaged over scenes; the study's value beside each cell.", "",
               t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", rp.claims_markdown(claims),
               "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
               "## Absolute numbers", "", abs_md]

@@ -66,3 +66,25 @@ def test_bootstrap_ci():
     m, lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
     assert m == 2.5 and 1.0 <= lo < m < hi <= 4.0
     assert bootstrap_ci([5.0]) == (5.0, 5.0, 5.0)
+
+
+def test_failures_counted_both_ways_by_hand():
+    # DRL 1: target 0 trials (10, 20), target 1 (30, 30)      -> at cap: 15, 30;  successes: 15, 30
+    # IL 1:  target 0 trials (cap 1000 failed, 10), target 1 (1000 failed, 1000 failed)
+    #        at cap: 505, 1000 -> mean 752.5 -> 752.5 / 22.5 x 100
+    #        successes only: target 0 -> 10, target 1 drops out -> mean 10 -> 10 / 22.5 x 100
+    def row(s, t, k, steps, ok):
+        return dict(schedule=s, seed=0, scene="a", target=t, start=k, steps=steps, success=ok, shortest=3)
+
+    df = pd.DataFrame([row("drl1", 0, 0, 10, True), row("drl1", 0, 1, 20, True), row("drl1", 1, 0, 30, True),
+                       row("drl1", 1, 1, 30, True), row("il1", 0, 0, 1000, False), row("il1", 0, 1, 10, True),
+                       row("il1", 1, 0, 1000, False), row("il1", 1, 1, 1000, False)])
+    cap = table1(df, "drl1", n_boot=5)
+    ok = table1(df, "drl1", n_boot=5, failures="successes")
+    assert cap.loc["il1", "mean"] == pytest.approx(752.5 / 22.5 * 100)
+    assert ok.loc["il1", "mean"] == pytest.approx(10 / 22.5 * 100)
+    assert ok.loc["il1", "max"] == pytest.approx(10 / 30 * 100) and ok.loc["il1", "std"] == pytest.approx(0.0)
+    assert cap.loc["il1", "failure_rate"] == ok.loc["il1", "failure_rate"] == pytest.approx(0.75)
+    assert cap.loc["drl1", "failure_rate"] == 0.0
+    with pytest.raises(ValueError, match="report.failures"):
+        table1(df, "drl1", n_boot=5, failures="ignore")
