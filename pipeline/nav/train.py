@@ -55,7 +55,20 @@ MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 def matmul_dtype_of(name: str) -> torch.dtype:
     if name not in MATMUL_DTYPES:
         raise ValueError(f"train.matmul_dtype: {name!r}; valid: {', '.join(MATMUL_DTYPES)}")
+    if name == "bfloat16" and not bfloat16_is_native():
+        # Emulated bfloat16 is several times slower than float32; say so once and train in float32.
+        print("note: this CPU has no native bfloat16 matmuls (AVX512-BF16 / AMX); training in float32 "
+              "(train.matmul_dtype=float32 silences this)")
+        return torch.float32
     return MATMUL_DTYPES[name]
+
+
+def bfloat16_is_native() -> bool:
+    """Whether oneDNN runs bfloat16 matmuls natively on this CPU."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
 
 
 def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet) -> str:

@@ -204,3 +204,16 @@ def test_equal_weights_give_equal_model_bytes(tmp_path):
     save_model(tmp_path / "x" / "model.pt", a.model, {"seed": 1})
     save_model(tmp_path / "y" / "model.pt", b.model, {"seed": 1})
     assert (tmp_path / "x/model.pt").read_bytes() == (tmp_path / "y/model.pt").read_bytes()
+
+
+def test_bfloat16_falls_back_to_float32_without_native_support(monkeypatch, capsys):
+    from pipeline.nav import train as tr
+
+    assert tr.matmul_dtype_of("float32") == torch.float32
+    monkeypatch.setattr(tr, "bfloat16_is_native", lambda: False)
+    assert tr.matmul_dtype_of("bfloat16") == torch.float32
+    assert "no native bfloat16" in capsys.readouterr().out
+    monkeypatch.setattr(tr, "bfloat16_is_native", lambda: True)
+    assert tr.matmul_dtype_of("bfloat16") == torch.bfloat16
+    with pytest.raises(ValueError, match="train.matmul_dtype: 'fp8'; valid: float32, bfloat16"):
+        tr.matmul_dtype_of("fp8")
