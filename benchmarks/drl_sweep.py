@@ -14,7 +14,6 @@ line per probe and a final JSON line (for collecting a sweep).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import time

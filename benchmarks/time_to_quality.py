@@ -36,7 +36,7 @@ import torch
 import torch.multiprocessing as mp
 import yaml
 
-from pipeline.nav.a2c import A2C, a2c_loss, clip_gradients, linear_lr, nstep_returns, sample_actions
+from pipeline.nav.a2c import A2C, clip_gradients, linear_lr, per_worker_loss
 from pipeline.nav.bc import BC, optimal_action_rate
 from pipeline.nav.datasets import read_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
@@ -54,7 +54,6 @@ def _worker(rank: int, shared: SiameseActorCritic, square_avg: list[torch.Tensor
     gen = torch.Generator().manual_seed(1000 + rank)
     local = copy.deepcopy(shared)
     env = NavEnv(ss, 1, EnvConfig(), gen)
-    feats, head0 = ss.features, torch.zeros(1, dtype=torch.int64)
     shared_params, local_params = list(shared.parameters()), list(local.parameters())
     go.wait()
     t_end = time.perf_counter() + seconds
@@ -62,26 +61,7 @@ def _worker(rank: int, shared: SiameseActorCritic, square_avg: list[torch.Tensor
         with torch.no_grad():
             for p, q in zip(local_params, shared_params):
                 p.copy_(q)
-        hs, ts, acts, rews, dones = [], [], [], [], []
-        for _ in range(5):
-            with torch.no_grad():
-                logits, _ = local.reference(feats, env.history, env.target, head0)
-            a = sample_actions(torch.softmax(logits, 1), gen)
-            hs.append(env.history.clone())
-            ts.append(env.target.clone())
-            r, d, _ = env.step(a)
-            acts.append(a)
-            rews.append(r.clamp(-1, 1))
-            dones.append(d)
-            if bool(d.any()):
-                break
-        with torch.no_grad():
-            _, boot = local.reference(feats, env.history, env.target, head0)
-        logits, v = local.reference(feats, torch.cat(hs), torch.cat(ts), torch.zeros(len(hs), dtype=torch.int64))
-        logp = torch.log_softmax(logits, 1)
-        ret = nstep_returns(torch.stack(rews), torch.stack(dones), boot, 0.99)[:, 0]
-        loss, _ = a2c_loss(logp.gather(1, torch.cat(acts)[:, None]), -(logp.exp() * logp).sum(1)[:, None],
-                           v[:, None], ret[:, None], 0.01, 0.25)
+        loss, n = per_worker_loss(local, env, gen)  # Zhu's value loss 0.5 * l2_loss: value_coef 0.25
         local.zero_grad()
         loss.backward()
         clip_gradients(local_params, 40.0, "per_variable")
@@ -90,7 +70,7 @@ def _worker(rank: int, shared: SiameseActorCritic, square_avg: list[torch.Tensor
                 ms.mul_(0.99).addcmul_(p.grad, p.grad, value=0.01)
                 q.addcdiv_(p.grad, (ms + 0.1).sqrt(), value=-7e-4)
         with frames.get_lock():
-            frames.value += len(hs)
+            frames.value += n
 
 
 def run_per_worker(scene: NavScene, hidden: int, workers: int, seconds: float, snap: float, seed: int):

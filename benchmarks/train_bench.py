@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from pipeline.graph import distances_to, optimal_action_mask, pack_mask
-from pipeline.nav.a2c import A2C, A2CConfig, ZhuRMSProp, a2c_loss, nstep_returns, sample_actions
+from pipeline.nav.a2c import A2C, A2CConfig, ZhuRMSProp, per_worker_loss
 from pipeline.nav.bc import BC, BCConfig
 from pipeline.nav.datasets import build_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
@@ -93,35 +93,14 @@ def time_per_worker(ns: NavScene, updates: int, hidden: int = 512) -> float:
     model = SiameseActorCritic(ss.feature_dim, ss.names, hidden, generator=g)
     env = NavEnv(ss, 1, EnvConfig(), g)
     opt = ZhuRMSProp(model.parameters(), A2CConfig().rmsprop)
-    feats, scene0 = ss.features, torch.zeros(1, dtype=torch.int64)
 
     def one_update() -> None:
-        hs, ts, acts, rews, dones = [], [], [], [], []
-        for _ in range(5):
-            with torch.no_grad():
-                logits, _ = model.reference(feats, env.history, env.target, scene0)
-            a = sample_actions(torch.softmax(logits, 1), g)
-            hs.append(env.history.clone())
-            ts.append(env.target.clone())
-            r, d, _ = env.step(a)
-            acts.append(a)
-            rews.append(r.clamp(-1, 1))
-            dones.append(d)
-            if bool(d.any()):
-                break
-        with torch.no_grad():
-            _, boot = model.reference(feats, env.history, env.target, scene0)
-        hist, tgt = torch.cat(hs), torch.cat(ts)
-        logits, v = model.reference(feats, hist, tgt, torch.zeros(len(hs), dtype=torch.int64))
-        logp = torch.log_softmax(logits, 1)
-        ret = nstep_returns(torch.stack(rews), torch.stack(dones), boot, 0.99)[:, 0]
-        loss, _ = a2c_loss(logp.gather(1, torch.cat(acts)[:, None]).squeeze(1)[:, None],
-                           -(logp.exp() * logp).sum(1)[:, None], v[:, None], ret[:, None], 0.01, 0.5)
+        loss, n = per_worker_loss(model, env, g, value_coef=0.5)
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 40.0)
         opt.step(7e-4)
-        one_update.frames += len(hs)
+        one_update.frames += n
 
     one_update.frames = 0
     one_update()

@@ -168,6 +168,8 @@ def optimizer_step(opt: torch.optim.Optimizer, lr: float) -> None:
         for group in opt.param_groups:
             group["lr"] = lr
         opt.step()
+
+
 def nstep_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
     """(T, B) n-step returns; ``dones[t]`` cuts the return after step t (no bootstrap past it)."""
     out = torch.empty_like(rewards)
@@ -183,10 +185,10 @@ def a2c_loss(logp_action: torch.Tensor, entropy: torch.Tensor, values: torch.Ten
              beta: float, value_coef: float, reduction: str = "agent_mean") -> tuple[torch.Tensor, dict[str, float]]:
     """Loss of (T, B) tensors: per-agent sums over t averaged over agents (``agent_mean``, module
     docstring), or the mean over all frames (``frame_mean``, i.e. the former divided by T)."""
-    adv = returns - values.detach()
-    scale = 1.0 / logp_action.shape[0] if reduction == "frame_mean" else 1.0
     if reduction not in LOSS_REDUCTIONS:
         raise ValueError(f"train.drl.loss_reduction: {reduction!r}; valid: {', '.join(LOSS_REDUCTIONS)}")
+    adv = returns - values.detach()
+    scale = 1.0 / logp_action.shape[0] if reduction == "frame_mean" else 1.0
     policy = -(logp_action * adv).sum(0).mean() * scale
     value = (returns - values).pow(2).sum(0).mean() * scale
     ent = entropy.sum(0).mean() * scale
@@ -204,6 +206,36 @@ def sample_actions(probs: torch.Tensor, generator: torch.Generator) -> torch.Ten
     """One categorical draw per row by inverse CDF (one uniform per row)."""
     u = torch.rand(probs.shape[0], 1, generator=generator, dtype=probs.dtype)
     return (probs.cumsum(1) < u).sum(1).clamp_max(probs.shape[1] - 1)
+
+
+def per_worker_loss(model: SiameseActorCritic, env: NavEnv, generator: torch.Generator, *, t_max: int = 5,
+                    gamma: float = 0.99, beta: float = 0.01, value_coef: float = 0.25) -> tuple[torch.Tensor, int]:
+    """The original's per-worker step, as a reference for the benchmarks: one agent (``env`` of a
+    single scene and agent) acts with the plain per-frame forward for up to ``t_max`` steps (an
+    episode end cuts the rollout), then the rollout is recomputed with autograd. Returns the loss
+    and the number of frames; the caller applies its own optimizer."""
+    feats, head0 = env.scenes.features, torch.zeros(1, dtype=torch.int64)
+    hs, ts, acts, rews, dones = [], [], [], [], []
+    for _ in range(t_max):
+        with torch.no_grad():
+            logits, _ = model.reference(feats, env.history, env.target, head0)
+        a = sample_actions(torch.softmax(logits, 1), generator)
+        hs.append(env.history.clone())
+        ts.append(env.target.clone())
+        r, d, _ = env.step(a)
+        acts.append(a)
+        rews.append(r.clamp(-1, 1))
+        dones.append(d)
+        if bool(d.any()):
+            break
+    with torch.no_grad():
+        _, boot = model.reference(feats, env.history, env.target, head0)
+    logits, v = model.reference(feats, torch.cat(hs), torch.cat(ts), torch.zeros(len(hs), dtype=torch.int64))
+    logp = torch.log_softmax(logits, 1)
+    ret = nstep_returns(torch.stack(rews), torch.stack(dones), boot, gamma)[:, 0]
+    loss, _ = a2c_loss(logp.gather(1, torch.cat(acts)[:, None]), -(logp.exp() * logp).sum(1)[:, None],
+                       v[:, None], ret[:, None], beta, value_coef)
+    return loss, len(hs)
 
 
 class A2C:

@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from pipeline.evaluation import random_walk_episodes, run_episodes
+from pipeline.evaluation import EpisodeBatch, random_walk_episodes, run_episodes
 from pipeline.nav.bc import optimal_action_rate
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
@@ -70,12 +70,9 @@ class QualityProbe:
         out: dict[str, dict[str, float]] = {}
         gen = torch.Generator().manual_seed(self.seed)
         for sc in self.scenes:
-            res = run_episodes(model, sc.head, sc.features, sc.graph, sc.targets, sc.starts,
-                               max_steps=self.max_steps, generator=gen, memo_max_rows=self.memo_max_rows)
-            length = float(np.mean(res.steps))
-            shortest = float(np.mean(sc.shortest))
-            out[sc.name] = {"length": length, "shortest": shortest, "ratio": length / shortest,
-                            "success": float(np.mean(res.success))}
+            out[sc.name] = _measures(sc, run_episodes(model, sc.head, sc.features, sc.graph, sc.targets, sc.starts,
+                                                      max_steps=self.max_steps, generator=gen,
+                                                      memo_max_rows=self.memo_max_rows))
         model.train(was_training)
         return out
 
@@ -83,17 +80,17 @@ class QualityProbe:
         """The same measures for a uniformly random walk on the same episodes and cap: the level a
         network that has learned nothing sits at."""
         gen = torch.Generator().manual_seed(self.seed)
-        out = {}
-        for sc in self.scenes:
-            res = random_walk_episodes(sc.graph, sc.targets, sc.starts, self.max_steps, gen)
-            length, shortest = float(np.mean(res.steps)), float(np.mean(sc.shortest))
-            out[sc.name] = {"length": length, "shortest": shortest, "ratio": length / shortest,
-                            "success": float(np.mean(res.success))}
-        return out
+        return {sc.name: _measures(sc, random_walk_episodes(sc.graph, sc.targets, sc.starts, self.max_steps, gen))
+                for sc in self.scenes}
 
     @property
     def episodes(self) -> int:
         return int(sum(len(s.targets) for s in self.scenes))
+
+
+def _measures(sc: ProbeScene, res: EpisodeBatch) -> dict[str, float]:
+    length, shortest = float(np.mean(res.steps)), float(np.mean(sc.shortest))
+    return {"length": length, "shortest": shortest, "ratio": length / shortest, "success": float(np.mean(res.success))}
 
 
 def summarise(per_scene: dict[str, dict[str, float]]) -> dict[str, float]:
@@ -155,19 +152,13 @@ class Monitor:
         """The random walk's record on the episode probes (same keys as a measurement)."""
         rec: dict[str, float] = {}
         for name, probe in self.episodes.items():
-            per_scene = probe.random_walk()
-            rec.update({f"{name}/{k}": v for k, v in summarise(per_scene).items()})
-            rec.update({f"{name}/ratio/{scene}": v["ratio"] for scene, v in per_scene.items()})
+            rec.update(_flatten(name, probe.random_walk()))
         return rec
 
     def __call__(self, model: SiameseActorCritic) -> dict[str, float]:
         rec: dict[str, float] = {}
         for name, probe in self.episodes.items():
-            per_scene = probe(model)
-            for k, v in summarise(per_scene).items():
-                rec[f"{name}/{k}"] = v
-            for scene, vals in per_scene.items():
-                rec[f"{name}/ratio/{scene}"] = vals["ratio"]
+            rec.update(_flatten(name, probe(model)))
         for name, probe in self.accuracy.items():
             acc = probe(model)
             if acc:
@@ -175,3 +166,10 @@ class Monitor:
                 for scene, v in acc.items():
                     rec[f"{name}/accuracy/{scene}"] = v
         return rec
+
+
+def _flatten(name: str, per_scene: dict[str, dict[str, float]]) -> dict[str, float]:
+    """``<name>/<key>`` means over scenes and ``<name>/ratio/<scene>`` per scene."""
+    rec = {f"{name}/{k}": v for k, v in summarise(per_scene).items()}
+    rec.update({f"{name}/ratio/{scene}": v["ratio"] for scene, v in per_scene.items()})
+    return rec

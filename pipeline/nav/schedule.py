@@ -9,7 +9,8 @@ A schedule (``params.yaml`` key ``schedules.<name>``)::
 
 A budget is exactly one of ``frames`` (DRL: environment steps; BC: training samples),
 ``units`` (a DRL unit is ``train.frames_per_unit`` frames, an IL unit ``train.samples_per_unit``
-samples; the study's units were one hour of each) or ``seconds`` (wall time; not deterministic). Everything is checked, with the valid options named, before training starts.
+samples; the study's units were one hour of each) or ``seconds`` (wall time; not deterministic).
+Everything is checked, with the valid options named, before training starts.
 """
 
 from __future__ import annotations

@@ -135,16 +135,14 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     quality: list[dict[str, Any]] = ck.get("quality", []) if ck else []
     seconds_done = ck.get("seconds_done", 0.0) if ck else 0.0  # training seconds of finished phases
     points = cfg.monitor.points if monitor is not None else 0
-
-    def measure(pi: int, algorithm: str, seconds: float) -> dict[str, Any]:
-        rec = {"frames": global_frames, "seconds": round(seconds, 3), "phase": pi, "algorithm": algorithm,
-               **monitor(model)}
-        quality.append(rec)
-        return rec
     phase_records: list[dict[str, Any]] = ck["phases"] if ck else []
     start_phase = ck["phase_index"] if ck else 0
     global_frames = ck["global_frames"] if ck else 0
     total_updates = 0
+
+    def measure(pi: int, algorithm: str, seconds: float) -> None:
+        quality.append({"frames": global_frames, "seconds": round(seconds, 3), "phase": pi, "algorithm": algorithm,
+                        **monitor(model)})
     if ck:
         model.load_state_dict(ck["model"])
     if points and not quality:
