@@ -147,11 +147,14 @@ stages:
     outs:
       - models/${item.schedule}/seed${item.seed}/model.pt
       - models/${item.schedule}/seed${item.seed}/curves.png
+    # phases.json and quality.json are declared as metrics, not plain `cache: false` outs: DVC
+    # saves no run-cache entry for a stage with a plain uncached out, so a sweep that returned
+    # to an earlier configuration would retrain instead of restoring.
+    metrics:
       - models/${item.schedule}/seed${item.seed}/phases.json:
           cache: false
       - models/${item.schedule}/seed${item.seed}/quality.json:
           cache: false
-    metrics:
       - models/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
           cache: false
     plots:
