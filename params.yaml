@@ -223,5 +223,6 @@ generalisation:
   max_steps: 1000
   traces_per_scene: 2
 report:
+  interval: t
   bootstrap: 1000
   failures: cap

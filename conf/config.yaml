@@ -46,5 +46,6 @@ generalisation:
   traces_per_scene: 2        # trajectories drawn on the top-down map
 
 report:
-  bootstrap: 1000            # bootstrap resamples for the 95% intervals over seeds
+  interval: t                # 95% intervals: t (Student-t over seeds) | bootstrap (paired hierarchical: seeds, then targets)
+  bootstrap: 1000            # resamples for interval: bootstrap
   failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both

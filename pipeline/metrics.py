@@ -17,13 +17,27 @@ Zhu's evaluation averages) counts a failed trial at the step cap, so with failur
 is dominated by cap x failure rate; ``successes`` averages the successful trials only (a target
 with no success drops out of that scene's statistics), to be read beside the failure rate.
 
-Across seeds, a cell is the mean over seeds of the per-seed statistic (step 2), normalised by
-DRL 1's seed-mean; the 95% interval is a percentile bootstrap that resamples each schedule's
-seeds independently (DRL 1's denominator included).
+Across seeds, normalisation stays within a seed: seed k of a schedule is divided by seed k of
+DRL 1 on the same scene (the same evaluation targets and starts), the ratios are averaged over
+scenes, and a cell is the mean of those per-seed values. A zero (or missing) DRL 1 value is never
+divided by: that (seed, scene) drops out of the cell and the table names it
+(``table.attrs["zero_denominators"]``).
+
+The 95% interval (``interval``) is never a percentile bootstrap over a handful of seeds (with 3
+seeds that is the seed range):
+
+* ``t`` (the default): a Student-t interval over the per-seed values, n - 1 degrees of freedom.
+  With 3 seeds its half-width is 4.30 standard errors; with one seed there is no interval.
+* ``bootstrap``: a paired hierarchical bootstrap. Each resample draws seeds with replacement and,
+  within each drawn seed and scene, that scene's evaluation targets with replacement (the same draw
+  for every schedule, so numerator and denominator see the same targets); the cell is recomputed
+  from the resampled per-target averages. It includes target-sampling variance, but resampling 5
+  targets biases the maximum, minimum and standard deviation columns downward.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -67,47 +81,137 @@ def scene_stats(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
                  std=lambda x: float(np.std(x.dropna(), ddof=0)) if x.notna().any() else float("nan")).reset_index()
 
 
-def _normalised_table(stats: pd.DataFrame, baseline: str) -> pd.DataFrame:
-    """Seed-mean per (schedule, scene), divided by the baseline's seed-mean, x 100, scene-averaged."""
-    means = stats.groupby(["schedule", "scene"])[list(STATS)].mean()
-    if baseline not in means.index.get_level_values(0):
+INTERVALS = {
+    "t": "Student-t 95% interval over seeds (n - 1 degrees of freedom), DRL 1 = 100 within each seed and scene",
+    "bootstrap": "paired hierarchical bootstrap 95% interval (seeds, then targets within each seed and scene), "
+                 "DRL 1 = 100 within each seed and scene",
+}
+
+INTERVAL_SHORT = {"t": "95% t-interval over seeds", "bootstrap": "95% hierarchical bootstrap (seeds, targets)"}
+
+
+def _target_grid(df: pd.DataFrame, failures: str) -> tuple[list[str], list, list[str], np.ndarray]:
+    """Per-target average steps as an array [schedule, seed, scene, target slot] (NaN where a
+    schedule has no value); slots number the targets of each (seed, scene) in id order."""
+    pt = per_target(df, failures)
+    scheds, seeds, scenes = (sorted(pt[c].unique()) for c in ("schedule", "seed", "scene"))
+    slot = pt.groupby(["seed", "scene"])["target"].rank(method="dense").astype(int) - 1
+    grid = np.full((len(scheds), len(seeds), len(scenes), int(slot.max()) + 1 if len(pt) else 0), np.nan)
+    grid[pt["schedule"].map({s: i for i, s in enumerate(scheds)}).to_numpy(),
+         pt["seed"].map({s: i for i, s in enumerate(seeds)}).to_numpy(),
+         pt["scene"].map({s: i for i, s in enumerate(scenes)}).to_numpy(), slot.to_numpy()] = pt["avg_steps"].to_numpy()
+    return scheds, seeds, scenes, grid
+
+
+def _over_targets(grid: np.ndarray) -> np.ndarray:
+    """STATS over the last (target) axis, NaNs left out: [..., target] -> [..., 4]."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices give NaN, as they should
+        return np.stack([np.nanmax(grid, -1), np.nanmin(grid, -1), np.nanmean(grid, -1), np.nanstd(grid, -1)], -1)
+
+
+def _within_seed(stats: np.ndarray, b: int) -> np.ndarray:
+    """[schedule, seed, scene, stat] divided by the baseline's value of the same seed, scene and
+    stat, x 100; NaN where that value is zero or missing (never divided by)."""
+    base = stats[b:b + 1]
+    ok = base > 0
+    return np.where(ok, stats / np.where(ok, base, 1.0), np.nan) * 100.0
+
+
+def _nanmean(x: np.ndarray, axis: int) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(x, axis=axis)
+
+
+def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
+    """Mean and Student-t interval of ``values`` (NaNs left out); no interval (NaN, NaN) for
+    fewer than two values."""
+    from scipy import stats as st
+
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan"), float("nan"), float("nan")
+    m = float(x.mean())
+    if x.size < 2:
+        return m, float("nan"), float("nan")
+    half = float(st.t.ppf(0.5 + level / 2, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    return m, m - half, m + half
+
+
+def normalised(df: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
+               failures: str = "cap") -> dict:
+    """The core of Table 1 and Figure 4: within-seed normalised values with intervals.
+
+    Returns ``schedules``, ``scenes``, ``seeds_used`` (per schedule, seeds with a value),
+    ``table`` [schedule, stat, (value, lo, hi)] (scene-averaged), ``per_scene`` [schedule, scene,
+    (value, lo, hi)] of the average-steps column, and ``zero_denominators`` [(seed, scene, stat)]."""
+    if interval not in INTERVALS:
+        raise ValueError(f"report.interval: {interval!r}; valid: {', '.join(INTERVALS)}")
+    scheds, seeds, scenes, grid = _target_grid(df, failures)
+    if baseline not in scheds:
         raise ValueError(f"the baseline schedule '{baseline}' has no evaluation records")
-    base = means.xs(baseline, level="schedule")
-    norm = means.div(base, level="scene") * 100.0
-    return norm.groupby(level="schedule").mean()
+    b = scheds.index(baseline)
+    stats = _over_targets(grid)                                   # [sched, seed, scene, stat]
+    zero = [(seeds[k], scenes[c], STATS[j]) for k, c, j in zip(*np.nonzero(stats[b] == 0))]
+    ratio = _within_seed(stats, b)                                # [sched, seed, scene, stat]
+    per_seed = _nanmean(ratio, 2)                                 # [sched, seed, stat]
+    table = np.full((len(scheds), len(STATS), 3), np.nan)
+    per_scene = np.full((len(scheds), len(scenes), 3), np.nan)
+    if interval == "t":
+        for i in range(len(scheds)):
+            for j in range(len(STATS)):
+                table[i, j] = t_interval(per_seed[i, :, j])
+            for c in range(len(scenes)):
+                per_scene[i, c] = t_interval(ratio[i, :, c, STATS.index("mean")])
+    else:
+        rng = np.random.default_rng(seed)
+        n_seed, n_scene = grid.shape[1], grid.shape[2]
+        valid = [[np.flatnonzero(~np.isnan(grid[:, k, c]).all(0)) for c in range(n_scene)] for k in range(n_seed)]
+        draws_t = np.empty((n_boot, len(scheds), len(STATS)))
+        draws_s = np.empty((n_boot, len(scheds), n_scene))
+        for r in range(n_boot):
+            g = np.full_like(grid, np.nan)
+            for kk, k in enumerate(rng.integers(0, n_seed, size=n_seed)):
+                for c in range(n_scene):
+                    v = valid[k][c]
+                    if v.size:
+                        g[:, kk, c, :v.size] = grid[:, k, c, v[rng.integers(0, v.size, size=v.size)]]
+            rr = _within_seed(_over_targets(g), b)
+            draws_t[r] = _nanmean(_nanmean(rr, 2), 1)
+            draws_s[r] = _nanmean(rr[..., STATS.index("mean")], 1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            table[..., 0] = _nanmean(per_seed, 1)
+            table[..., 1], table[..., 2] = np.nanquantile(draws_t, [0.025, 0.975], axis=0)
+            per_scene[..., 0] = _nanmean(ratio[..., STATS.index("mean")], 1)
+            per_scene[..., 1], per_scene[..., 2] = np.nanquantile(draws_s, [0.025, 0.975], axis=0)
+    seeds_used = {s: int(np.isfinite(per_seed[i, :, STATS.index("mean")]).sum()) for i, s in enumerate(scheds)}
+    return {"schedules": scheds, "scenes": scenes, "seeds_used": seeds_used, "table": table,
+            "per_scene": per_scene, "zero_denominators": zero}
 
 
-def table1(df: pd.DataFrame, baseline: str = "drl1", *, n_boot: int = 1000, seed: int = 0,
+def table1(df: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
            order: Sequence[str] | None = None, failures: str = "cap") -> pd.DataFrame:
-    """The study's Table 1 with bootstrap intervals: one row per schedule, columns
-    ``<stat>``, ``<stat>_lo``, ``<stat>_hi`` for stat in max, min, mean, std, and
-    ``failure_rate`` (the share of failed trials, mean over seeds and scenes)."""
-    stats = scene_stats(df, failures)
-    point = _normalised_table(stats, baseline)
-    rng = np.random.default_rng(seed)
-    seeds = {s: np.array(sorted(stats.loc[stats.schedule == s, "seed"].unique())) for s in stats.schedule.unique()}
-    boots = []
-    by_sched_seed = {k: v for k, v in stats.groupby(["schedule", "seed"])}
-    for _ in range(n_boot):
-        parts = []
-        for sched, ss in seeds.items():
-            pick = rng.choice(ss, size=ss.size, replace=True)
-            for i, s in enumerate(pick):
-                part = by_sched_seed[(sched, s)].copy()
-                part["seed"] = i
-                parts.append(part)
-        boots.append(_normalised_table(pd.concat(parts), baseline))
-    boot = pd.concat(boots, keys=range(n_boot), names=["boot"])
-    lo = boot.groupby(level="schedule").quantile(0.025)
-    hi = boot.groupby(level="schedule").quantile(0.975)
-    table = point.copy()
-    for stat in STATS:
-        table[f"{stat}_lo"] = lo[stat]
-        table[f"{stat}_hi"] = hi[stat]
+    """The study's Table 1 with 95% intervals (``interval``, see the module docstring): one row per
+    schedule, columns ``<stat>``, ``<stat>_lo``, ``<stat>_hi`` for stat in max, min, mean, std,
+    ``seeds`` (seeds with a value) and ``failure_rate`` (the share of failed trials, mean over seeds
+    and scenes). ``attrs``: ``interval`` (the method, in words) and ``zero_denominators``."""
+    core = normalised(df, baseline, interval=interval, n_boot=n_boot, seed=seed, failures=failures)
+    table = pd.DataFrame(index=pd.Index(core["schedules"], name="schedule"))
+    for j, stat in enumerate(STATS):
+        table[stat] = core["table"][:, j, 0]
+    for j, stat in enumerate(STATS):
+        table[f"{stat}_lo"] = core["table"][:, j, 1]
+        table[f"{stat}_hi"] = core["table"][:, j, 2]
+    table["seeds"] = pd.Series(core["seeds_used"])
     fr = (1.0 - df["success"].astype(float)).groupby([df["schedule"], df["seed"], df["scene"]]).mean()
     table["failure_rate"] = fr.groupby(level=["schedule", "scene"]).mean().groupby(level="schedule").mean()
     if order is not None:
         table = table.reindex([s for s in order if s in table.index])
+    table.attrs["interval"] = INTERVALS[interval]
+    table.attrs["zero_denominators"] = core["zero_denominators"]
     return table
 
 
@@ -130,14 +234,3 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
     failed = per_target(df).groupby(["schedule", "seed"])["pair_failed"].sum()
     per_seed["failed_pairs"] = failed
     return per_seed.groupby(level="schedule").agg(["mean", "min", "max"])
-
-
-def bootstrap_ci(values: Sequence[float], *, n_boot: int = 2000, seed: int = 0, level: float = 0.95) -> tuple[float, float, float]:
-    """Mean and percentile-bootstrap interval of ``values`` (e.g. one number per seed)."""
-    x = np.asarray(values, dtype=float)
-    if x.size == 0:
-        raise ValueError("bootstrap_ci needs at least one value")
-    rng = np.random.default_rng(seed)
-    means = rng.choice(x, size=(n_boot, x.size), replace=True).mean(axis=1)
-    a = (1 - level) / 2
-    return float(x.mean()), float(np.quantile(means, a)), float(np.quantile(means, 1 - a))

@@ -11,7 +11,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from pipeline.metrics import STAT_LABELS, STATS, per_target, scene_stats
+from pipeline.metrics import STAT_LABELS, STATS, normalised, per_target
 
 # The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
 STUDY_TABLE1 = {
@@ -38,8 +38,9 @@ def _cell(row: pd.Series, stat: str) -> str:
     return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
 
 
-def table1_markdown(table: pd.DataFrame, seeds: Mapping[str, int]) -> str:
-    """Our Table 1 (mean [95% interval] over seeds) with the study's value beside each cell."""
+def table1_markdown(table: pd.DataFrame) -> str:
+    """Our Table 1 (mean [95% interval] over seeds) with the study's value beside each cell, the
+    interval method and any zero DRL 1 values (``table.attrs``) written under it."""
     head = "| schedule | seeds | " + " | ".join(f"{STAT_LABELS[s]} (ours) | (study)" for s in STATS) + \
         " | failed trials |"
     sep = "|" + "---|" * (3 + 2 * len(STATS))
@@ -50,30 +51,38 @@ def table1_markdown(table: pd.DataFrame, seeds: Mapping[str, int]) -> str:
         for i, stat in enumerate(STATS):
             cells += [_cell(row, stat), f"{study[i]:.1f}" if study else "-"]
         fr = row.get("failure_rate", float("nan"))
-        lines.append(f"| {label(sched)} | {seeds.get(sched, 0)} | " + " | ".join(cells) +
+        n = row.get("seeds", float("nan"))
+        lines.append(f"| {label(sched)} | {int(n) if np.isfinite(n) else 0} | " + " | ".join(cells) +
                      (f" | {fr:.1%} |" if np.isfinite(fr) else " | - |"))
-    return "\n".join(lines) + "\n"
+    notes = []
+    if table.attrs.get("interval"):
+        notes.append(f"Intervals: {table.attrs['interval']}; \"n/a\" where there is no value, "
+                     "[nan, nan] where one seed gives no interval.")
+    zero = table.attrs.get("zero_denominators") or []
+    if zero:
+        notes.append("DRL 1's value is 0, so these (seed, scene, column) cells are left out rather than divided by: "
+                     + ", ".join(f"({k}, {c}, {st})" for k, c, st in zero) + ".")
+    return "\n".join(lines) + "\n" + ("\n" + "\n\n".join(notes) + "\n" if notes else "")
 
 
-def figure4_data(records: pd.DataFrame, baseline: str = "drl1", *, n_boot: int = 500, seed: int = 0) -> pd.DataFrame:
-    """Per (scene, schedule): average steps normalised to the baseline's seed-mean (x 100), with a
-    bootstrap interval over seeds, and the number of failed (scene, target) pairs (mean over seeds)."""
-    stats = scene_stats(records)
-    base = stats[stats.schedule == baseline].groupby("scene")["mean"].mean()
+def figure4_data(records: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 500,
+                 seed: int = 0, failures: str = "cap") -> pd.DataFrame:
+    """Per (scene, schedule): average steps over DRL 1's in the same seed and scene (x 100), mean
+    over seeds with the same 95% interval as Table 1, and the number of failed (scene, target)
+    pairs (mean over seeds)."""
+    core = normalised(records, baseline, interval=interval, n_boot=n_boot, seed=seed, failures=failures)
     fails = per_target(records).groupby(["schedule", "scene", "seed"])["pair_failed"].sum()
     fails = fails.groupby(["schedule", "scene"]).mean()
-    rng = np.random.default_rng(seed)
     rows = []
-    for (sched, scene), grp in stats.groupby(["schedule", "scene"]):
-        vals = grp["mean"].to_numpy() / base[scene] * 100.0
-        boots = rng.choice(vals, size=(n_boot, vals.size)).mean(1)
-        rows.append({"schedule": sched, "scene": scene, "norm_avg_steps": vals.mean(),
-                     "lo": np.quantile(boots, 0.025), "hi": np.quantile(boots, 0.975),
-                     "failed_pairs": fails.get((sched, scene), 0.0), "seeds": vals.size})
+    for i, sched in enumerate(core["schedules"]):
+        for c, scene in enumerate(core["scenes"]):
+            v, lo, hi = core["per_scene"][i, c]
+            rows.append({"schedule": sched, "scene": scene, "norm_avg_steps": v, "lo": lo, "hi": hi,
+                         "failed_pairs": fails.get((sched, scene), 0.0), "seeds": core["seeds_used"][sched]})
     return pd.DataFrame(rows)
 
 
-def plot_figure4(data: pd.DataFrame, order: Sequence[str], path) -> None:
+def plot_figure4(data: pd.DataFrame, order: Sequence[str], path, interval: str = "95% interval") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -88,7 +97,7 @@ def plot_figure4(data: pd.DataFrame, order: Sequence[str], path) -> None:
         d = data[data.schedule == sched].set_index("scene").reindex(scenes)
         x = np.arange(len(scenes)) + (i - (len(scheds) - 1) / 2) * width
         y = d["norm_avg_steps"].to_numpy()
-        err = np.vstack([y - d["lo"].to_numpy(), d["hi"].to_numpy() - y])
+        err = np.nan_to_num(np.vstack([y - d["lo"].to_numpy(), d["hi"].to_numpy() - y]))  # no interval: no whisker
         colour = "tab:red" if sched == "il2" else colours(i % 10)
         ax.bar(x, y, width, yerr=err, capsize=2, label=label(sched), color=colour, alpha=0.9)
         for xi, yi, f in zip(x, y, d["failed_pairs"].to_numpy()):
@@ -97,8 +106,8 @@ def plot_figure4(data: pd.DataFrame, order: Sequence[str], path) -> None:
     ax.axhline(100, color="grey", lw=0.8, ls="--")
     ax.set_xticks(np.arange(len(scenes)), scenes, rotation=15)
     ax.set_ylabel("average steps, DRL 1 = 100")
-    ax.set_title("Target generalisation: unseen targets (bars: mean over seeds, whiskers: 95% bootstrap; "
-                 "x = failed target pair)", fontsize=9)
+    ax.set_title(f"Target generalisation: unseen targets (bars: mean over seeds, whiskers: {interval}; "
+                 "x = failed target pair)", fontsize=8, wrap=True)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)

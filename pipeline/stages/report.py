@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline import report as rp
-from pipeline.metrics import table1
+from pipeline.metrics import INTERVAL_SHORT, INTERVALS, table1
 from pipeline.io import atomic_path, write_json
 from pipeline.params import ConfigError, get, load_params
 from pipeline.stages.common import cli
@@ -153,10 +153,13 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     records = read_records(root / "evaluations", schedules, seeds)
     reading = str(get(params, "report.failures"))
     other = "successes" if reading == "cap" else "cap"
-    table = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order, failures=reading)
-    table_other = table1(records, "drl1", n_boot=int(get(params, "report.bootstrap")), seed=0, order=order,
-                         failures=other)
-    fig4 = rp.figure4_data(records, n_boot=int(get(params, "report.bootstrap")))
+    interval = str(get(params, "report.interval"))
+    if interval not in INTERVALS:
+        raise ConfigError(f"report.interval: {interval!r}; valid: {', '.join(INTERVALS)}")
+    n_boot = int(get(params, "report.bootstrap"))
+    table = table1(records, "drl1", interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
+    table_other = table1(records, "drl1", interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
+    fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / "evaluations", schedules, seeds)
     training = read_training(root / "models", schedules, seeds)
@@ -178,9 +181,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     staging = out / ".report.tmp"
     with atomic_path(staging, directory=True) as tmp:
         table.to_csv(tmp / "table1.csv", float_format="%.2f")
-        seeds_per = records.groupby("schedule")["seed"].nunique().to_dict()
-        t1_md = rp.table1_markdown(table, seeds_per)
-        other_md = rp.table1_markdown(table_other, seeds_per)
+        t1_md = rp.table1_markdown(table)
+        other_md = rp.table1_markdown(table_other)
         table_other.to_csv(tmp / "table1_other_reading.csv", float_format="%.2f")
         (tmp / "table1.md").write_text(
             "# Table 1: unseen targets, normalised so that DRL 1 = 100\n\n"
@@ -188,7 +190,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
             f"\n## The other reading: {READINGS[other]}\n\n" + other_md)
         t1_md = (f"Failures: {READINGS[reading]} (`report.failures: {reading}`).\n\n" + t1_md +
                  f"\nThe other reading, {READINGS[other]}:\n\n" + other_md)
-        rp.plot_figure4(fig4, order, tmp / "figure4.png")
+        rp.plot_figure4(fig4, order, tmp / "figure4.png", INTERVAL_SHORT[interval])
         fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
         abs_md = rp.absolute_markdown(records, order)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
@@ -267,8 +269,9 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
     if len(ev):
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
                   f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
-    lines += ["", "## Table 1", "", "Mean over seeds [95% bootstrap interval], normalised per scene so that DRL 1 = 100, "
-              "then averaged over scenes; the study's value beside each cell.", "",
+    lines += ["", "## Table 1", "", "Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same "
+              "seed = 100, then averaged over scenes; the study's value beside each cell; the interval method is "
+              "named under each table.", "",
               t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", rp.claims_markdown(claims),
               "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
               "## Absolute numbers", "", abs_md]

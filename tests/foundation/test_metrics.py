@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.metrics import bootstrap_ci, per_target, scene_stats, spl, summary, table1
+from pipeline.metrics import per_target, scene_stats, spl, summary, t_interval, table1
 
 
 def _records(schedule, seed, scene, per_target_steps, trials=2):
@@ -25,28 +25,65 @@ def test_scene_stats_hand_computed():
 
 def test_table1_normalisation_hand_computed():
     # scene a: DRL1 targets (10, 20, 30) ; IL (5, 40, 45)  -> max 150, min 50, mean 150
-    # scene b: DRL1 (100, 100, 100), IL (50, 50, 50)       -> max 50, min 50, mean 50; std 0/0 -> nan
+    # scene b: DRL1 (100, 100, 100), IL (50, 50, 50)       -> max 50, min 50, mean 50; DRL1's std is 0
     rows = (_records("drl1", 0, "a", [10, 20, 30]) + _records("il1", 0, "a", [5, 40, 45])
             + _records("drl1", 0, "b", [100, 100, 100], trials=1) + _records("il1", 0, "b", [50, 50, 50], trials=1))
-    t = table1(pd.DataFrame(rows), "drl1", n_boot=20)
+    t = table1(pd.DataFrame(rows), "drl1")
     assert t.loc["drl1", "mean"] == pytest.approx(100.0)
     assert t.loc["il1", "max"] == pytest.approx((150 + 50) / 2)
     assert t.loc["il1", "min"] == pytest.approx((50 + 50) / 2)
     assert t.loc["il1", "mean"] == pytest.approx((150 + 50) / 2)
-    # one seed: the interval collapses onto the point
-    assert t.loc["il1", "mean_lo"] == pytest.approx(t.loc["il1", "mean"])
+    # the zero denominator is named, not divided by: the std cell is scene a's alone
+    assert t.attrs["zero_denominators"] == [(0, "b", "std")]
+    std_a = np.std([5, 40, 45]) / np.std([10, 20, 30]) * 100
+    assert t.loc["il1", "std"] == pytest.approx(std_a)
+    # one seed: no interval at all (not a zero-width one)
+    assert np.isnan(t.loc["il1", "mean_lo"]) and np.isnan(t.loc["il1", "mean_hi"])
+    assert t.loc["il1", "seeds"] == 1
 
 
-def test_table1_seeds_give_an_interval():
+def test_table1_t_interval_over_seeds_hand_computed():
+    # per-seed IL 2 / DRL 1 ratios 100, 200, 300: mean 200, sd 100, t(0.975, 2) = 4.302653
     rows = []
     for seed, scale in enumerate([1.0, 2.0, 3.0]):
         rows += _records("drl1", seed, "a", [10, 20, 30])
         rows += _records("il2", seed, "a", [10 * scale, 20 * scale, 30 * scale])
-    t = table1(pd.DataFrame(rows), "drl1", n_boot=200)
+    t = table1(pd.DataFrame(rows), "drl1")
+    half = 4.302653 * 100 / np.sqrt(3)
     assert t.loc["il2", "mean"] == pytest.approx(200.0)
-    assert t.loc["il2", "mean_lo"] < 200.0 < t.loc["il2", "mean_hi"]
+    assert (t.loc["il2", "mean_lo"], t.loc["il2", "mean_hi"]) == pytest.approx((200 - half, 200 + half), rel=1e-6)
+    # DRL 1 is 100 within every seed: its interval is the point itself
+    assert (t.loc["drl1", "mean_lo"], t.loc["drl1", "mean_hi"]) == pytest.approx((100.0, 100.0))
+    assert "Student-t" in t.attrs["interval"]
     with pytest.raises(ValueError, match="baseline"):
-        table1(pd.DataFrame(rows), "nope", n_boot=2)
+        table1(pd.DataFrame(rows), "nope")
+    with pytest.raises(ValueError, match="report.interval"):
+        table1(pd.DataFrame(rows), "drl1", interval="percentile")
+
+
+def test_t_interval_by_hand():
+    m, lo, hi = t_interval([1.0, 2.0, 3.0, 4.0])
+    half = 3.182446 * np.std([1, 2, 3, 4], ddof=1) / 2
+    assert m == 2.5 and (lo, hi) == pytest.approx((2.5 - half, 2.5 + half), rel=1e-6)
+    assert t_interval([5.0])[0] == 5.0 and np.isnan(t_interval([5.0])[1])
+
+
+def test_hierarchical_bootstrap_resamples_targets_paired():
+    # one seed, DRL 1 targets (20, 20), IL 1 (10, 30): a resample of the two targets gives IL 1 / DRL 1
+    # = 50 (both 10s), 100 (one of each) or 150 (both 30s), each drawn for numerator and
+    # denominator alike, so the 95% interval is [50, 150]; the t-interval has none (one seed)
+    rows = _records("drl1", 0, "a", [20, 20]) + _records("il1", 0, "a", [10, 30])
+    b = table1(pd.DataFrame(rows), "drl1", interval="bootstrap", n_boot=400, seed=1)
+    assert b.loc["il1", "mean"] == pytest.approx(100.0)
+    assert (b.loc["il1", "mean_lo"], b.loc["il1", "mean_hi"]) == (50.0, 150.0)
+    assert (b.loc["drl1", "mean_lo"], b.loc["drl1", "mean_hi"]) == (100.0, 100.0)
+    assert "hierarchical" in b.attrs["interval"]
+    # a schedule that is exactly twice DRL 1 on every target and seed stays at 200 in every resample
+    rows = []
+    for seed in range(3):
+        rows += _records("drl1", seed, "a", [10 + seed, 20, 35]) + _records("il2", seed, "a", [20 + 2 * seed, 40, 70])
+    b = table1(pd.DataFrame(rows), "drl1", interval="bootstrap", n_boot=200)
+    assert (b.loc["il2", "mean_lo"], b.loc["il2", "mean"], b.loc["il2", "mean_hi"]) == pytest.approx((200, 200, 200))
 
 
 def test_failed_pair_and_spl():
@@ -62,12 +99,6 @@ def test_failed_pair_and_spl():
     assert summary(df).loc["s", ("failed_pairs", "mean")] == 1
 
 
-def test_bootstrap_ci():
-    m, lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
-    assert m == 2.5 and 1.0 <= lo < m < hi <= 4.0
-    assert bootstrap_ci([5.0]) == (5.0, 5.0, 5.0)
-
-
 def test_failures_counted_both_ways_by_hand():
     # DRL 1: target 0 trials (10, 20), target 1 (30, 30)      -> at cap: 15, 30;  successes: 15, 30
     # IL 1:  target 0 trials (cap 1000 failed, 10), target 1 (1000 failed, 1000 failed)
@@ -79,12 +110,12 @@ def test_failures_counted_both_ways_by_hand():
     df = pd.DataFrame([row("drl1", 0, 0, 10, True), row("drl1", 0, 1, 20, True), row("drl1", 1, 0, 30, True),
                        row("drl1", 1, 1, 30, True), row("il1", 0, 0, 1000, False), row("il1", 0, 1, 10, True),
                        row("il1", 1, 0, 1000, False), row("il1", 1, 1, 1000, False)])
-    cap = table1(df, "drl1", n_boot=5)
-    ok = table1(df, "drl1", n_boot=5, failures="successes")
+    cap = table1(df, "drl1")
+    ok = table1(df, "drl1", failures="successes")
     assert cap.loc["il1", "mean"] == pytest.approx(752.5 / 22.5 * 100)
     assert ok.loc["il1", "mean"] == pytest.approx(10 / 22.5 * 100)
     assert ok.loc["il1", "max"] == pytest.approx(10 / 30 * 100) and ok.loc["il1", "std"] == pytest.approx(0.0)
     assert cap.loc["il1", "failure_rate"] == ok.loc["il1", "failure_rate"] == pytest.approx(0.75)
     assert cap.loc["drl1", "failure_rate"] == 0.0
     with pytest.raises(ValueError, match="report.failures"):
-        table1(df, "drl1", n_boot=5, failures="ignore")
+        table1(df, "drl1", failures="ignore")
