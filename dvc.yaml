@@ -276,6 +276,7 @@ stages:
       - evaluations
       - models    # phases.json and quality.json of every train stage (the training section and curves)
       - data/scenes
+      - data/splits   # training and evaluation targets, for the novelty of each unseen target
     params:
       - scenes.names
       - schedules
@@ -305,6 +306,8 @@ stages:
           cache: false
       - reports/learning_curves.csv:
           cache: false
+      - reports/novelty.csv:
+          cache: false
       - reports/index.md:
           cache: false
     metrics:
@@ -316,6 +319,8 @@ stages:
       - reports/generalisation.png:
           cache: false
       - reports/learning_curves.png:
+          cache: false
+      - reports/novelty.png:
           cache: false
       - reports/trajectories.png:
           cache: false

@@ -114,6 +114,73 @@ def plot_figure4(data: pd.DataFrame, order: Sequence[str], path, interval: str =
     plt.close(fig)
 
 
+# -- generalisation against novelty -----------------------------------------------------------
+def novelty(distance: np.ndarray, train_targets: Sequence[int], eval_targets: Sequence[int]) -> dict[int, int]:
+    """For every evaluation target, the steps from the nearest training target to it
+    (``distance[i, j]`` = steps from i to j; -1 when no training target reaches it)."""
+    d = np.asarray(distance)[np.asarray(list(train_targets), dtype=int)][:, np.asarray(list(eval_targets), dtype=int)]
+    d = np.where(d < 0, np.iinfo(np.int64).max, d.astype(np.int64)).min(axis=0)
+    return {int(t): int(v) if v != np.iinfo(np.int64).max else -1 for t, v in zip(eval_targets, d)}
+
+
+def novelty_data(records: pd.DataFrame, novelty_table: pd.DataFrame) -> pd.DataFrame:
+    """One row per (schedule, seed, scene, target): mean episode length over the mean shortest
+    path (failures at the cap) beside the target's novelty; ``novelty_table`` has ``scene``,
+    ``target``, ``novelty`` and, when splits differ per seed, ``seed``."""
+    g = records.groupby(["schedule", "seed", "scene", "target"], sort=True)
+    per = g.agg(steps=("steps", "mean"), shortest=("shortest", "mean"), success_rate=("success", "mean")).reset_index()
+    per["ratio"] = per["steps"] / per["shortest"].clip(lower=1.0)
+    keys = [k for k in ("seed", "scene", "target") if k in novelty_table.columns]
+    return per.merge(novelty_table, on=keys, how="left", validate="many_to_one")
+
+
+def plot_novelty(data: pd.DataFrame, order: Sequence[str], path) -> None:
+    """Mean episode length / shortest path on each unseen target against its distance from the
+    nearest training target, per schedule: does a method generalise or only memorise?"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scheds = [s for s in order if s in set(data.schedule)]
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    colours = plt.get_cmap("tab10")
+    for i, sched in enumerate(scheds):
+        d = data[(data.schedule == sched) & (data.novelty >= 0)]
+        jitter = (i - (len(scheds) - 1) / 2) * 0.08
+        ax.scatter(d.novelty + jitter, d.ratio, s=8, alpha=0.35, color=colours(i % 10))
+        m = d.groupby("novelty")["ratio"].mean()
+        ax.plot(m.index + jitter, m.to_numpy(), "-o", ms=3, lw=1.2, color=colours(i % 10), label=label(sched))
+    ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
+    ax.set_yscale("log")
+    ax.set_xlabel("steps from the nearest training target to the unseen target")
+    ax.set_ylabel("mean length / shortest path")
+    ax.set_title("Generalisation against novelty (dots: one target and seed; lines: mean per distance)", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def novelty_markdown(data: pd.DataFrame, order: Sequence[str]) -> str:
+    """Mean length / shortest path per schedule in bands of novelty, with the number of
+    (target, seed) pairs in each band."""
+    bands = [(0, 2, "1-2"), (3, 5, "3-5"), (6, 10, "6-10"), (11, 10**9, "> 10")]
+    d = data[data.novelty >= 0]
+    lines = ["| schedule | " + " | ".join(f"{b[2]} steps" for b in bands) + " | Spearman rho |",
+             "|---|" + "---|" * (len(bands) + 1)]
+    for sched in [s for s in order if s in set(d.schedule)]:
+        x = d[d.schedule == sched]
+        cells = []
+        for lo, hi, _ in bands:
+            y = x[(x.novelty >= lo) & (x.novelty <= hi)]
+            cells.append(f"{y.ratio.mean():.2f} (n={len(y)})" if len(y) else "-")
+        rho = x["novelty"].rank().corr(x["ratio"].rank()) if len(x) > 2 else float("nan")
+        lines.append(f"| {label(sched)} | " + " | ".join(cells) + f" | {rho:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def _interval(table: pd.DataFrame, sched: str, stat: str) -> tuple[float, float, float] | None:
     if sched not in table.index:
         return None

@@ -2,8 +2,10 @@
 
     python -m pipeline.stages.report
         reads  evaluations/*/seed*/{episodes.csv,summary.json}, evaluations/generalisation/seed*/,
-               models/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps)
-        writes reports/table1.{csv,md}, reports/figure4.png, reports/absolute.md,
+               models/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps,
+               distances), data/splits/*.json (targets, for novelty)
+        writes reports/table1.{csv,md}, reports/table1_other_reading.csv, reports/figure4.{csv,png},
+               reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png},
                reports/generalisation.{csv,md,png}, reports/trajectories.png,
                reports/metrics.json, reports/index.md
 """
@@ -93,6 +95,21 @@ def scene_facts(scene_dir: Path, names: Sequence[str]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def novelty_table(data_dir: Path, names: Sequence[str]) -> pd.DataFrame:
+    """``scene, target, novelty`` for every evaluation target of the splits (see
+    :func:`pipeline.report.novelty`)."""
+    from pipeline.splits import Split
+
+    rows = []
+    for name in names:
+        split = Split.from_dict(json.loads((data_dir / "splits" / f"{name}.json").read_text()))
+        with h5py.File(data_dir / "scenes" / f"{name}.h5", "r") as fh:
+            dist = fh["shortest_path_distance"][()]
+        rows += [{"scene": name, "target": t, "novelty": d}
+                 for t, d in rp.novelty(dist, split.train_targets, split.eval_targets).items()]
+    return pd.DataFrame(rows, columns=["scene", "target", "novelty"])
+
+
 def plot_trajectories(traces: list[dict], scene_dir: Path, path: Path) -> None:
     import matplotlib
 
@@ -166,6 +183,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     phases = training_phases(training)
     curves = rp.curves_data(training)
     facts = scene_facts(root / "data/scenes", names)
+    nov = rp.novelty_data(records[records.schedule.isin(schedules)], novelty_table(root / "data", names))
     gen_frames = []
     traces: list[dict] = []
     for seed in seeds:
@@ -192,6 +210,9 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
                  f"\nThe other reading, {READINGS[other]}:\n\n" + other_md)
         rp.plot_figure4(fig4, order, tmp / "figure4.png", INTERVAL_SHORT[interval])
         fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
+        nov.to_csv(tmp / "novelty.csv", index=False, float_format="%.4f")
+        rp.plot_novelty(nov, schedules, tmp / "novelty.png")
+        nov_md = rp.novelty_markdown(nov, schedules)
         abs_md = rp.absolute_markdown(records, order)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
         curves.to_csv(tmp / "learning_curves.csv", index=False, float_format="%.4f")
@@ -217,7 +238,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         }
         write_json(tmp / "metrics.json", metrics)
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
-                             bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0)
+                             bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md)
         (tmp / "index.md").write_text(index)
     # Everything is written; now move the files into reports/ (which also holds other stages'
     # folders, so the stage's outputs are files, not the folder).
@@ -228,7 +249,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
 
 
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
-                 has_curves: bool = False) -> str:
+                 has_curves: bool = False, nov_md: str = "") -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
     lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
@@ -275,6 +296,13 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
               t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", rp.claims_markdown(claims),
               "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
               "## Absolute numbers", "", abs_md]
+    if nov_md:
+        lines += ["## Generalisation against novelty", "",
+                  "Each unseen target's distance from the nearest training target of its scene (steps from that "
+                  "training target to it), against the mean episode length over the mean shortest path on it "
+                  "(failures at the cap). A method that generalises stays flat; one that memorises rises with "
+                  "the distance. Cells: mean ratio (number of target-seed pairs); rho: Spearman's rank "
+                  "correlation of distance and ratio.", "", nov_md, "![novelty](novelty.png)", ""]
     if has_gen:
         lines += ["## Re-implementation study: generalisation of the DRL model", "",
                   f"Model: `{get(params, 'generalisation.schedule')}`; cap {get(params, 'generalisation.max_steps')} steps.",

@@ -1,6 +1,8 @@
 """Three-way verdicts of the study's claims from interval tables, by hand."""
 
+import numpy as np
 import pandas as pd
+import pytest
 
 from pipeline.report import claims, close_verdict, verdict
 
@@ -30,3 +32,24 @@ def test_claims_read_the_table():
     assert got["IL 1 is worse than DRL 1"] == "reproduced"
     assert got["DRL 1 + IL 1 is worse than DRL 1"] == "not reproduced"
     assert got["IL 1 + DRL 1 is close to DRL 1 (within 15%)"] == "reproduced"
+
+
+def test_novelty_is_the_nearest_training_target_by_hand():
+    from pipeline.report import novelty, novelty_data
+
+    # a line 0 - 1 - 2 - 3 - 4 with one-way 4 -> 0; training targets 0 and 4
+    d = np.array([[0, 1, 2, 3, 4],
+                  [1, 0, 1, 2, 3],
+                  [2, 1, 0, 1, 2],
+                  [3, 2, 1, 0, 1],
+                  [1, 2, 3, 4, 0]])
+    # target 1: from 0 one step, from 4 two -> 1; target 3: from 0 three, from 4 four -> 3
+    assert novelty(d, [0, 4], [1, 3]) == {1: 1, 3: 3}
+    assert novelty(np.array([[0, -1], [-1, 0]]), [0], [1]) == {1: -1}  # unreachable
+    rec = pd.DataFrame([dict(schedule="il1", seed=0, scene="a", target=1, start=0, steps=4, success=True, shortest=2),
+                        dict(schedule="il1", seed=0, scene="a", target=1, start=1, steps=8, success=True, shortest=2),
+                        dict(schedule="il1", seed=0, scene="a", target=3, start=0, steps=9, success=True, shortest=3)])
+    nov = pd.DataFrame({"scene": ["a", "a"], "target": [1, 3], "novelty": [1, 3]})
+    out = novelty_data(rec, nov).set_index("target")
+    assert out.loc[1, "ratio"] == pytest.approx(6 / 2) and out.loc[3, "ratio"] == pytest.approx(3.0)
+    assert out.loc[3, "novelty"] == 3
