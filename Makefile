@@ -7,9 +7,9 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup system-deps repro test bench plots params clean-venv
+.PHONY: setup system-deps browser-deps vega repro test bench plots params clean-venv
 
-setup: $(STAMP) system-deps
+setup: $(STAMP) system-deps vega
 
 $(STAMP): requirements.lock pyproject.toml
 	python3 -m venv $(VENV)
@@ -22,19 +22,27 @@ $(STAMP): requirements.lock pyproject.toml
 system-deps:
 	@bash scripts/system-deps.sh
 
+# The tests also open the DVC plots page in Debian's headless Chromium (Playwright drives it).
+browser-deps:
+	@bash scripts/system-deps.sh --browser
+
+# Vega for the offline DVC plots pages, from the npm registry, once, into .cache/vega/.
+vega:
+	@bash scripts/vega.sh
+
 params: setup
 	$(PY) -m pipeline.config
 
 repro: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(VENV)/bin/dvc repro
 
-test: setup
+test: setup browser-deps
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q
 
 bench: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) benchmarks/run_all.py
 
-# Every DVC plot on one offline page: dvc_plots/index.html (Vega from the npm registry, no CDN).
+# Every DVC plot on one offline page: dvc_plots/index.html (Vega from .cache/vega, no CDN).
 plots: setup
 	DVC="$(abspath $(VENV))/bin/dvc" bash scripts/plots.sh
 

@@ -448,7 +448,45 @@ stages:
       - reports/usv/paths.png:
           cache: false
 
+# Charts that overlay schedules (`make plots`, `dvc plots show`, `dvc plots diff HEAD~1`). The
+# per-stage dvclive plots above give one chart per run; these put the default schedules side by
+# side (seed 0 for the dvclive curves; every seed for the evaluation-vs-time curves).
 plots:
+  - Evaluation vs training time (mean over scenes; every schedule and seed):
+      template: schedules_vs_time
+      x: seconds
+      y:
+        reports/learning_curves.csv: ratio
+  - DRL policy entropy, seed 0 (ln 4 = 1.386 is uniform):
+      x: step
+      y:
+        models/drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/drl2/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/drl1_il1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/il1_drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+  - DRL training episode length, seed 0:
+      x: step
+      y:
+        models/drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/drl2/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/drl1_il1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/il1_drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+  - BC batch accuracy, seed 0:
+      x: step
+      y:
+        models/il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/il2/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/drl1_il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/il1_drl1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+  - Training-target length / shortest path (monitor), seed 0, against its own step (frames or samples):
+      x: step
+      y:
+        models/drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/drl2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/il2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/drl1_il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/il1_drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
   - Table 1 average steps:
       template: bar_horizontal
       x: mean

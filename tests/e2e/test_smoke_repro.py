@@ -48,15 +48,20 @@ def _dvc(repo: Path, *args: str) -> str:
     return proc.stdout
 
 
-@pytest.fixture(scope="module")
-def smoke_repo(tmp_path_factory):
-    repo = tmp_path_factory.mktemp("repo")
+def _init_smoke_repo(repo: Path) -> Path:
+    """A git repository holding the project with smoke params, committed (dvclive needs a commit)."""
     _copy_repo(repo)
     write_params(repo / "params.yaml", ["profile=smoke"])
     git = ["git", "-c", "user.name=smoke", "-c", "user.email=smoke@localhost"]
     subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
     subprocess.run([*git, "add", "-A"], cwd=repo, check=True, capture_output=True)
-    subprocess.run([*git, "commit", "-qm", "smoke"], cwd=repo, check=True)  # dvclive needs a commit
+    subprocess.run([*git, "commit", "-qm", "smoke"], cwd=repo, check=True)
+    return repo
+
+
+@pytest.fixture(scope="module")
+def smoke_repo(tmp_path_factory):
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("repo"))
     out = _dvc(repo, "repro")
     return repo, out
 
@@ -176,3 +181,59 @@ def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
     assert "evaluate@drl1-0" not in status and "generalise@0" not in status, sorted(status)
     out = _dvc(repo, "repro")
     assert "Running stage 'evaluate@" not in out and "Running stage 'report'" in out, out[-2000:]
+
+
+def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
+    # config A (the smoke params), then B (another DRL lr: every train stage reruns), then A again:
+    # DVC restores A's training from the run-cache instead of training
+    repo, _ = smoke_repo
+    a = (repo / "params.yaml").read_text()
+    try:
+        write_params(repo / "params.yaml", ["profile=smoke", "train.drl.lr=0.002"])
+        out_b = _dvc(repo, "repro", "--glob", "train@*")
+        ran = out_b.count("Running stage 'train@")
+        assert ran >= 4, out_b[-2000:]  # every schedule with a DRL phase
+    finally:
+        (repo / "params.yaml").write_text(a)
+    out_a = _dvc(repo, "repro", "--glob", "train@*")
+    assert "Running stage 'train@" not in out_a, out_a[-2000:]
+    assert out_a.count("is cached - skipping run") >= ran, out_a[-2000:]
+
+
+def test_plots_page_draws_every_chart_in_chromium(smoke_repo, tmp_path):
+    # the DVC plots page (`make plots`: the per-stage dvclive charts, the overlays of all schedules
+    # and the report's figures) opened in Debian's headless Chromium through Playwright
+    repo, _ = smoke_repo
+    vega = ROOT / ".cache/vega"
+    if vega.is_dir():  # scripts/vega.sh fetches it from the npm registry otherwise
+        shutil.copytree(vega, repo / ".cache/vega", dirs_exist_ok=True)
+    proc = subprocess.run(["bash", "scripts/plots.sh"], cwd=repo, env=_env(), capture_output=True, text=True)
+    assert proc.returncode == 0 and "failed to load" not in proc.stdout + proc.stderr, proc.stdout + proc.stderr
+    shot = tmp_path / "plots.png"
+    proc = subprocess.run([sys.executable, "scripts/check_plots_page.py", "dvc_plots/index.html", "--screenshot",
+                           str(shot)], cwd=repo, env=_env(), capture_output=True, text=True)
+    result = json.loads(proc.stdout) if proc.stdout.startswith("{") else {}
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert result["charts"] >= 6 and result["drawn"] == result["charts"], result
+    assert result["images"] >= 4 and not result["images_not_loaded"], result
+    assert result["page_errors"] == [] and result["failed_requests"] == [], result
+    assert shot.stat().st_size > 50_000
+
+
+def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(tmp_path_factory):
+    # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
+    # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every train
+    # stage from the run-cache and leaves nothing stale
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"))
+    proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
+                           "--workdir", str(tmp_path_factory.mktemp("fanout_work"))],
+                          cwd=repo, env=_env(), capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    log = proc.stdout
+    assert "waves" in log and "wave 0:" in log
+    final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
+    assert "train@" not in final, final  # no train stage ran in the main workspace
+    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 6, final  # >= the 6 train stages
+    status = _dvc(repo, "status")
+    assert "changed" not in status, status
+    assert json.loads((repo / "reports/metrics.json").read_text())["claims_total"] == 6

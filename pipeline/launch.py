@@ -1,0 +1,254 @@
+"""Fan the stale DVC stages out to a cluster (or to local processes) through submitit.
+
+    python -m pipeline.launch --jobs 8 --cluster slurm --partition gpu   # a SLURM cluster
+    python -m pipeline.launch --jobs 2                                   # local processes
+    python -m pipeline.launch --dry-run                                  # print the waves only
+
+``dvc repro`` holds one repository lock and runs one stage at a time. This launcher:
+
+1. reads the stage graph (DVC's own) and ``dvc status``; the stages to run are the stale ones and
+   everything downstream of them;
+2. layers them into waves: a stage's wave is one more than the latest wave of a stage it depends on,
+   so the stages of one wave are independent of each other;
+3. submits each wave's stages as submitit jobs (SLURM on a cluster, its local executor here), at
+   most ``--jobs`` at a time. Each job runs ``dvc repro <stage>`` in its own git worktree of the
+   current commit plus the working tree's changes (params.yaml, dvc.lock, edited code), with the
+   main workspace's DVC cache as its cache: upstream stages of earlier waves are restored from the
+   run-cache ("is cached"), the stage itself runs and enters the run-cache;
+4. finally runs a plain ``dvc repro`` in the main workspace, which restores every stage from the
+   run-cache and writes ``dvc.lock``.
+
+On a cluster the worktrees (``--workdir``, by default a folder beside the repository) and the DVC
+cache must be on a filesystem every node sees. Stages whose outputs DVC cannot put in the run-cache
+(the report stages, whose tables are plain uncached files) simply run again in step 4; they are the
+cheap ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+CLUSTERS = ("local", "slurm", "debug")
+
+
+class LaunchError(RuntimeError):
+    """A problem the user can fix, reported as one line."""
+
+
+def waves(upstream: Mapping[str, Iterable[str]], todo: Iterable[str]) -> list[list[str]]:
+    """Layer the stages ``todo`` so that every stage comes after the stages of ``todo`` it depends
+    on (``upstream[s]``: the stages whose outputs ``s`` reads, directly); sorted within a wave."""
+    todo = set(todo)
+    depth: dict[str, int] = {}
+
+    def level(s: str, trail: tuple[str, ...] = ()) -> int:
+        if s in trail:
+            raise LaunchError(f"stage graph has a cycle through {s}")
+        if s not in depth:
+            ups = [u for u in upstream.get(s, ()) if u in todo]
+            depth[s] = 1 + max((level(u, trail + (s,)) for u in ups), default=-1)
+        return depth[s]
+
+    for s in todo:
+        level(s)
+    out: list[list[str]] = [[] for _ in range(1 + max(depth.values(), default=-1))]
+    for s, d in depth.items():
+        out[d].append(s)
+    return [sorted(w) for w in out]
+
+
+def downstream_closure(upstream: Mapping[str, Iterable[str]], stale: Iterable[str]) -> set[str]:
+    """``stale`` and every stage that depends on one of them, transitively."""
+    down: dict[str, set[str]] = {}
+    for s, ups in upstream.items():
+        for u in ups:
+            down.setdefault(u, set()).add(s)
+    seen, stack = set(), list(stale)
+    while stack:
+        s = stack.pop()
+        if s not in seen:
+            seen.add(s)
+            stack.extend(down.get(s, ()))
+    return seen
+
+
+def stage_graph(repo: Path) -> dict[str, list[str]]:
+    """``{stage: [stages it depends on]}`` from DVC's index of ``repo``."""
+    from dvc.repo import Repo
+
+    with Repo(str(repo)) as r:
+        g = r.index.graph  # edges point from a stage to a stage it depends on
+        graph = {s.addressing: [] for s in g.nodes}
+        for a, b in g.edges:
+            graph[a.addressing].append(b.addressing)
+    return graph
+
+
+def stale_stages(repo: Path) -> list[str]:
+    out = _dvc(repo, "status", "--json", quiet=True)
+    try:
+        return sorted(json.loads(out or "{}"))
+    except json.JSONDecodeError as e:
+        raise LaunchError(f"dvc status --json in {repo}: not JSON ({e}); run `dvc status` to see why") from e
+
+
+def _dvc(cwd: Path, *args: str, quiet: bool = False, env: Mapping[str, str] | None = None) -> str:
+    proc = subprocess.run([sys.executable, "-m", "dvc", *args], cwd=cwd, capture_output=True, text=True,
+                          env=dict(env) if env is not None else None)
+    if proc.returncode != 0:
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["(no output)"]
+        raise LaunchError(f"dvc {' '.join(args)} in {cwd} failed: {tail[0]}")
+    return proc.stdout
+
+
+def _git(cwd: Path, *args: str) -> str:
+    proc = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise LaunchError(f"git {' '.join(args)} in {cwd} failed: {proc.stderr.strip()[:300]}")
+    return proc.stdout
+
+
+def working_changes(repo: Path) -> list[str]:
+    """Files of the working tree that a worktree of HEAD lacks or holds differently: modified
+    tracked files and untracked, not ignored ones; ``dvc.lock`` and ``params.yaml`` always."""
+    names = set(_git(repo, "ls-files", "-m", "-o", "--exclude-standard", "-z").split("\0")) - {""}
+    names |= {n for n in ("dvc.lock", "params.yaml") if (repo / n).exists()}
+    return sorted(n for n in names if (repo / n).is_file())
+
+
+def prepare_worktree(repo: Path, path: Path, cache_dir: Path) -> Path:
+    """A git worktree of HEAD at ``path`` (made once, reset on reuse) with the working tree's
+    changes copied in and the main workspace's DVC cache as its cache."""
+    if not (path / ".git").exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _git(repo, "worktree", "add", "--detach", "--force", str(path), "HEAD")
+    else:
+        _git(path, "checkout", "--detach", "--force", _git(repo, "rev-parse", "HEAD").strip())
+    for rel in working_changes(repo):
+        (path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(repo / rel, path / rel)
+    _dvc(path, "cache", "dir", "--local", str(cache_dir))
+    return path
+
+
+def run_stage(worktree: str, stage: str, threads: int) -> dict:
+    """One job: restore what the committed lock already has, then ``dvc repro <stage>`` (its
+    upstream of earlier waves comes from the run-cache)."""
+    env = dict(os.environ, PIPELINE_THREADS=str(threads), PYGLET_HEADLESS="true")
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "dvc", "checkout", "--quiet"], cwd=worktree, env=env, capture_output=True)
+    proc = subprocess.run([sys.executable, "-m", "dvc", "repro", stage], cwd=worktree, env=env,
+                          capture_output=True, text=True)
+    out = proc.stdout + proc.stderr
+    return {"stage": stage, "rc": proc.returncode, "seconds": round(time.perf_counter() - t0, 2),
+            "ran": f"Running stage '{stage}'" in out, "tail": out[-3000:]}
+
+
+def make_executor(cluster: str, folder: Path, *, jobs: int, threads: int, timeout_min: int,
+                  partition: str | None, extra: Sequence[str] = ()):
+    import submitit
+
+    ex = submitit.AutoExecutor(folder=str(folder), cluster=cluster)
+    params: dict = {"timeout_min": timeout_min, "cpus_per_task": threads, "name": "dvc-stage"}
+    if cluster == "slurm":
+        if partition:
+            params["slurm_partition"] = partition
+        params["slurm_array_parallelism"] = jobs
+        for kv in extra:  # --slurm key=value, passed to sbatch through submitit
+            if "=" not in kv:
+                raise LaunchError(f"--slurm: {kv!r}; expected key=value (e.g. mem=16G)")
+            k, v = kv.split("=", 1)
+            params.setdefault("slurm_additional_parameters", {})[k] = v
+    ex.update_parameters(**params)
+    return ex
+
+
+def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, threads: int | None = None,
+           timeout_min: int = 240, partition: str | None = None, extra: Sequence[str] = (),
+           dry_run: bool = False, log=print) -> dict:
+    """Run the stale stages wave by wave as jobs, then a final ``dvc repro`` in ``repo``; returns
+    the waves, each job's result and the final repro's output."""
+    repo = repo.resolve()
+    if jobs < 1:
+        raise LaunchError(f"--jobs: {jobs}; expected a positive number of concurrent jobs")
+    if cluster not in CLUSTERS:
+        raise LaunchError(f"--cluster: {cluster!r}; valid: {', '.join(CLUSTERS)}")
+    if not (repo / "dvc.yaml").is_file():
+        raise LaunchError(f"{repo}: no dvc.yaml; run the launcher from the repository root")
+    graph = stage_graph(repo)
+    todo = downstream_closure(graph, stale_stages(repo))
+    plan = waves(graph, todo)
+    log(f"{len(todo)} stages to run in {len(plan)} waves: " + "; ".join(f"{i}: {len(w)}" for i, w in enumerate(plan)))
+    if dry_run:
+        for i, w in enumerate(plan):
+            log(f"wave {i}: {' '.join(w)}")
+        return {"waves": plan, "jobs": [], "final": ""}
+    if not threads:  # locally the jobs share this machine's cores; on SLURM each job has its own
+        threads = 2 if cluster == "slurm" else max(1, (os.cpu_count() or 1) // jobs)
+    workdir = (workdir or repo.parent / f".{repo.name}-launch").resolve()
+    from dvc.repo import Repo
+
+    with Repo(str(repo)) as r:
+        cache_dir = Path(r.cache.local.path).resolve()
+    executor = make_executor(cluster, workdir / "submitit", jobs=jobs, threads=threads, timeout_min=timeout_min,
+                             partition=partition, extra=extra)
+    results: list[dict] = []
+    for i, wave in enumerate(plan):
+        for b in range(0, len(wave), jobs):
+            batch = wave[b:b + jobs]
+            trees = [prepare_worktree(repo, workdir / f"wt{k}", cache_dir) for k in range(len(batch))]
+            submitted = [executor.submit(run_stage, str(t), s, threads) for t, s in zip(trees, batch)]
+            for job, stage in zip(submitted, batch):
+                try:
+                    res = job.result()
+                except Exception as e:  # the job itself died (killed, timed out, node lost)
+                    raise LaunchError(f"job for stage {stage} failed: {str(e).strip().splitlines()[-1][:300]}; "
+                                      f"logs in {workdir / 'submitit'}") from e
+                results.append(res)
+                log(f"wave {i}: {res['stage']} {'ran' if res['ran'] else 'restored'} in {res['seconds']:.1f} s"
+                    + ("" if res["rc"] == 0 else " FAILED"))
+                if res["rc"] != 0:
+                    raise LaunchError(f"stage {res['stage']} failed in {trees[batch.index(res['stage'])]}: "
+                                      + res["tail"].strip().splitlines()[-1])
+    env = dict(os.environ, PYGLET_HEADLESS="true")
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    final = _dvc(repo, "repro", env=env)
+    restored = re.findall(r"Stage '([^']+)' is cached - skipping run", final)
+    ran = re.findall(r"Running stage '([^']+)'", final)
+    log(f"final dvc repro in {repo}: {len(restored)} stages restored from the run-cache, {len(ran)} run"
+        + (f" ({', '.join(ran)})" if ran else ""))
+    return {"waves": plan, "jobs": results, "final": final, "restored": restored, "ran": ran}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--jobs", type=int, default=2, help="concurrent jobs (default 2)")
+    ap.add_argument("--cluster", default="local", help=f"submitit executor: {', '.join(CLUSTERS)} (default local)")
+    ap.add_argument("--partition", help="SLURM partition")
+    ap.add_argument("--slurm", action="append", default=[], metavar="KEY=VALUE", help="extra sbatch parameter")
+    ap.add_argument("--threads", type=int, help="torch threads per job (default: cores / jobs locally, 2 on SLURM)")
+    ap.add_argument("--timeout-min", type=int, default=240, help="wall-clock limit per job in minutes")
+    ap.add_argument("--workdir", type=Path, help="worktrees and submitit logs (default: beside the repository)")
+    ap.add_argument("--dry-run", action="store_true", help="print the waves and exit")
+    args = ap.parse_args(argv)
+    try:
+        launch(Path("."), jobs=args.jobs, cluster=args.cluster, workdir=args.workdir, threads=args.threads,
+               timeout_min=args.timeout_min, partition=args.partition, extra=args.slurm, dry_run=args.dry_run)
+    except LaunchError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

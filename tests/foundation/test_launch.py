@@ -1,0 +1,40 @@
+"""The fan-out launcher's planning, on hand-made stage graphs (the run itself is an e2e test)."""
+
+import pytest
+
+from pipeline.launch import LaunchError, downstream_closure, launch, waves
+
+# scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report
+GRAPH = {
+    "scenes": [], "splits": ["scenes"], "experts": ["scenes", "splits"], "datasets": ["experts", "splits"],
+    "train@a": ["datasets", "scenes"], "train@b": ["datasets"], "evaluate@a": ["train@a", "scenes"],
+    "evaluate@b": ["train@b"], "report": ["evaluate@a", "evaluate@b", "train@a", "train@b"],
+    "usv_demos": [], "usv_train": ["usv_demos"],
+}
+
+
+def test_waves_put_every_stage_after_what_it_reads():
+    plan = waves(GRAPH, GRAPH)
+    assert plan == [["scenes", "usv_demos"], ["splits", "usv_train"], ["experts"], ["datasets"],
+                    ["train@a", "train@b"], ["evaluate@a", "evaluate@b"], ["report"]]
+    where = {s: i for i, w in enumerate(plan) for s in w}
+    assert all(where[u] < where[s] for s, ups in GRAPH.items() for u in ups)
+
+
+def test_only_stale_stages_and_their_downstream_run():
+    todo = downstream_closure(GRAPH, ["train@b"])
+    assert todo == {"train@b", "evaluate@b", "report"}
+    # stages outside the set do not hold a wave back: train@b goes first
+    assert waves(GRAPH, todo) == [["train@b"], ["evaluate@b"], ["report"]]
+    assert downstream_closure(GRAPH, []) == set() and waves(GRAPH, []) == []
+
+
+def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
+    with pytest.raises(LaunchError, match="cycle"):
+        waves({"a": ["b"], "b": ["a"]}, ["a", "b"])
+    with pytest.raises(LaunchError, match="--jobs: 0"):
+        launch(tmp_path, jobs=0, cluster="local")
+    with pytest.raises(LaunchError, match="--cluster: 'pbs'; valid: local, slurm, debug"):
+        launch(tmp_path, jobs=2, cluster="pbs")
+    with pytest.raises(LaunchError, match="no dvc.yaml"):
+        launch(tmp_path, jobs=2, cluster="local")
