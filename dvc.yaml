@@ -436,6 +436,11 @@ stages:
       - data/usv/evaluation.json
     params:
       - usv.report
+      - usv.env
+      - usv.expert
+      - usv.train
+      - usv.gail
+      - usv.reward
     outs:
       - reports/usv/table.md:
           cache: false

@@ -201,10 +201,19 @@ usv:
   evaluate:
     n_episodes: 15
     expert_seed: 0
+    sample_seed: 0
+    extended:
+      n_episodes: 200
+      seed: 1
+      heading_noise_deg: 0.0
+      goal_offset: 0.0
+    shifted:
+      n_episodes: 200
+      seed: 2
+      heading_noise_deg: 10.0
+      goal_offset: 15.0
   report:
-    n_boot: 2000
     ci_level: 0.95
-    bootstrap_seed: 0
 experts:
   all_pairs_max_states: 4000
 splits:

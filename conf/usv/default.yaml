@@ -64,9 +64,18 @@ train:
     trpo: 32768
   torch_threads: 1
 evaluate:
-  n_episodes: 15           # fixed validation starts
+  n_episodes: 15           # fixed validation starts (the study's protocol)
   expert_seed: 0
+  sample_seed: 0           # sampled-action episodes on the same starts (+ the training seed)
+  extended:                # more starts spread the same way: a smaller sampling error
+    n_episodes: 200
+    seed: 1
+    heading_noise_deg: 0.0
+    goal_offset: 0.0
+  shifted:                 # what the simulator is not invariant to: start heading, goal offset
+    n_episodes: 200
+    seed: 2
+    heading_noise_deg: 10.0
+    goal_offset: 15.0
 report:
-  n_boot: 2000
-  ci_level: 0.95
-  bootstrap_seed: 0
+  ci_level: 0.95           # Wilson intervals on the pooled validation episodes

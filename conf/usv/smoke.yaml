@@ -1,72 +1,24 @@
-# Smoke profile (usv=smoke): the whole USV part in about a minute. Same keys as default.yaml.
-# Every key here is a field of a frozen dataclass in pipeline/usv/ (documented there).
-seed: 0                    # demonstrations (scripted-expert variability and starts)
+# Smoke profile (usv=smoke): the whole USV part in about a minute. Only what differs from
+# default.yaml is here; everything else is composed from it.
+defaults:
+  - default
+  - _self_
+
 seeds: [0]
-setups: [gaussian_positional, categorical_positional, gaussian_radar, categorical_radar]
-methods: [gail, trpo]
-env:                       # pipeline.usv.env.EnvConfig
-  dt: 1.0                  # s per step
-  speed: 5.0               # m/s, constant
-  tau: 0.5                 # s, first-order heading response
-  goal_distance: 220.0     # m from start to goal
-  goal_radius: 10.0        # m, reaching it ends the episode
-  collision_radius: 3.0    # m from the pole ends the episode
-  bounds_radius: 250.0     # m from the pole ends the episode
-  max_steps: 60            # step cap (truncation)
-  start_min: 50.0          # m, start distance from the pole (training and validation)
-  start_max: 100.0
-  heading_noise_deg: 0.0   # training-start heading noise (validation: none)
-  goal_offset: 0.0         # m, training-goal sideways shift (validation: none)
-  radar_size: 16           # radar image is radar_size x radar_size pixels (>= 7)
-  radar_range: 100.0       # m, image half-width and detection range
-  radar_blob: 6.0          # m, width of the pole's blob
-reward:                    # pure-RL reward, pipeline.usv.env.RewardConfig
-  sigma_obstacle: 5.0
-  sigma_goal: 100.0
-  obstacle_weight: 2.0
-  normalised: false        # true: G carries 1/(sigma sqrt(2 pi)) as written in the study
-expert:                    # pipeline.usv.expert.ExpertConfig
+env:
+  max_steps: 60
+  radar_size: 16
+expert:
   n_trajectories: 5
-  clearance_min: 15.0
-  clearance_max: 30.0
-  lookahead_min: 40.0
-  lookahead_max: 80.0
-  gain_min: 0.4
-  gain_max: 0.9
-  noise_deg: 2.0
-trpo:                      # pipeline.usv.trpo.TRPOConfig
+trpo:
   n_envs: 4
   n_steps: 64
-  gamma: 0.99
-  gae_lambda: 0.95
-  max_kl: 0.01
-  cg_iters: 10
-  cg_damping: 0.1
-  fisher_subsample: 4
-  line_search_steps: 10
-  line_search_shrink: 0.5
-  vf_lr: 0.001
-  vf_epochs: 3
-  vf_batch: 256
-  log_std_init: -0.5
-  value_scale: 0.01
-  fisher_form: auto
-gail:                      # pipeline.usv.gail.GAILConfig
-  reward_form: positive    # positive: -log(1-D); negative: log D; logit: log D - log(1-D)
-  d_lr: 0.0003
-  d_epochs: 1
-  d_batch: 256
-  absorbing: true
-  logit_clip: 5.0
 train:
-  total_steps:             # environment steps per training run
+  total_steps:
     gail: 512
     trpo: 512
-  torch_threads: 1
 evaluate:
-  n_episodes: 15           # fixed validation starts
-  expert_seed: 0
-report:
-  n_boot: 200
-  ci_level: 0.95
-  bootstrap_seed: 0
+  extended:
+    n_episodes: 20
+  shifted:
+    n_episodes: 20

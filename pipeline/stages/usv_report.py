@@ -1,7 +1,8 @@
 """Stage ``usv_report``: table, metrics and example-path figure from the evaluation record only.
 
 Writes ``<out_dir>/table.md``, ``table.csv``, ``metrics.json`` and ``paths.png``. Reads
-``usv.report``.
+``usv.report`` and, for the notes on how the numbers were made, ``usv.env``, ``usv.expert``,
+``usv.train``, ``usv.gail`` and ``usv.reward``.
 """
 
 from __future__ import annotations
@@ -11,8 +12,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from pipeline.io import atomic_path, write_json, write_text
 from pipeline.params import get, load_params
 from pipeline.stages.usv_evaluate import OUT as EVAL_PATH
@@ -21,12 +20,14 @@ from pipeline.usv import report
 OUT_DIR = Path("reports/usv")
 
 
-def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = OUT_DIR) -> list[dict]:
+def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = OUT_DIR,
+        usv: dict[str, Any] | None = None) -> list[dict]:
     level = float(report_params["ci_level"])
-    rows = report.summarise(evaluation, np.random.default_rng(int(report_params["bootstrap_seed"])),
-                            int(report_params["n_boot"]), level)
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"usv.report.ci_level: {level}; expected a level in (0, 1), e.g. 0.95")
+    rows = report.summarise(evaluation, level)
     out_dir = Path(out_dir)
-    write_text(out_dir / "table.md", report.table_markdown(rows, evaluation, level))
+    write_text(out_dir / "table.md", report.table_markdown(rows, evaluation, level, usv))
     write_text(out_dir / "table.csv", report.table_csv(rows))
     write_json(out_dir / "metrics.json", report.metrics(rows, evaluation))
     with atomic_path(out_dir / "paths.png") as tmp:
@@ -40,9 +41,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--evaluation", default=str(EVAL_PATH))
     parser.add_argument("--out", default=str(OUT_DIR))
     args = parser.parse_args(argv)
-    params = get(load_params(args.params), "usv.report", source=args.params)
+    usv = get(load_params(args.params), "usv", source=args.params)
     evaluation = json.loads(Path(args.evaluation).read_text())
-    run(evaluation, params, args.out)
+    run(evaluation, usv["report"], args.out, usv)
     print((Path(args.out) / "table.md").read_text())
 
 

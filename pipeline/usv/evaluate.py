@@ -4,12 +4,24 @@ Starts: ``n`` (15) fixed positions, the ``i``-th at bearing ``360 * i / n`` degr
 and at distance ``linspace(50, 100, n)[(7 i) mod n]`` metres (a fixed shuffle, so that distance
 and bearing are not tied together), facing the pole; the goal is 220 m from the start on the far
 side of the pole, exactly behind it. The policy acts deterministically (Gaussian mean, most
-likely bin). An episode succeeds when the vessel gets within 10 m of the goal and never comes
-closer than 10 m to the pole.
+likely bin) unless sampled actions are asked for.
 
-Uncertainty: a two-level bootstrap over seeds and start positions -- resample the seeds with
-replacement, then, independently, the start positions with replacement, and average the success
-indicators; the 2.5 / 97.5 percentiles of ``n_boot`` such means give the 95 % interval.
+Two success rules, both requiring the vessel never to come closer than 10 m to the pole:
+
+* **first pass** (the table's rule, as the study counts a miss by more than 10 m as a failure):
+  the vessel passes within ``goal_radius`` (10 m) of the goal on its first approach. The approach
+  ends when the vessel is abeam of the goal, i.e. when its progress along the start -> goal line
+  first reaches the goal; a vessel that never gets there fails unless it reached the goal circle.
+* **lenient** (the simulator's ending rule): the episode ended in the goal circle within the step
+  cap, so a path that misses by 20 m and loops back in time counts.
+
+Beyond the study's 15 starts: an *extended* validation (e.g. 200 starts spread the same way) to
+shrink the sampling error, optionally with start-heading noise and sideways goal offsets, which
+the simulator is not invariant to (a *shifted* set).
+
+Uncertainty: Wilson score intervals on the pooled episodes (seeds x starts), which treat the
+seeds' episodes as one sample; the per-seed rates are reported beside to show the spread between
+seeds. Against the study's k/15: Fisher's exact test (:func:`paper_verdict`).
 """
 
 from __future__ import annotations
@@ -19,7 +31,7 @@ import math
 import numpy as np
 import torch
 
-from pipeline.usv.env import END_GOAL, END_NAMES, EnvConfig, Scenario, USVBatch, scenario_from_polar
+from pipeline.usv.env import END_GOAL, END_NAMES, EnvConfig, Scenario, USVBatch, scenario_from_polar, segment_distance
 from pipeline.usv.expert import SUCCESS_CLEARANCE, ExpertConfig, expert_actions
 
 PAPER_SUCCESS = {  # Table 1 of the study, percent
@@ -35,6 +47,38 @@ def validation_scenario(cfg: EnvConfig, n: int = 15) -> Scenario:
     distances = np.linspace(cfg.start_min, cfg.start_max, n)[(7 * i) % n] if n > 1 else np.array([cfg.start_min])
     bearings = 2 * math.pi * i / n
     return scenario_from_polar(cfg, distances, bearings)
+
+
+def extended_scenario(cfg: EnvConfig, n: int, rng: np.random.Generator, *, heading_noise_deg: float = 0.0,
+                      goal_offset: float = 0.0) -> Scenario:
+    """``n`` starts spread like :func:`validation_scenario`; start headings off the pole line by
+    N(0, ``heading_noise_deg``) and goals shifted sideways by U(-``goal_offset``, ``goal_offset``)
+    metres, drawn from ``rng``."""
+    base = validation_scenario(cfg, n)
+    distance = np.linalg.norm(base.start, axis=1)
+    bearing = np.arctan2(base.start[:, 1], base.start[:, 0])
+    offset = rng.normal(0.0, math.radians(heading_noise_deg), n) if heading_noise_deg else None
+    shift = rng.uniform(-goal_offset, goal_offset, n) if goal_offset else None
+    return scenario_from_polar(cfg, distance, bearing, offset, shift)
+
+
+def first_pass(path: np.ndarray, goal: np.ndarray, goal_radius: float, clearance: float) -> tuple[bool, float]:
+    """``(success, pass distance)`` of one path under the first-pass rule (module docstring): the
+    closest approach to the goal, and to the pole, over the path up to the step at which its
+    progress along the start -> goal line first reaches the goal."""
+    path = np.asarray(path, dtype=np.float64)
+    goal = np.asarray(goal, dtype=np.float64)
+    line = goal - path[0]
+    length = float(np.linalg.norm(line))
+    progress = (path - path[0]) @ (line / length)
+    crossed = np.flatnonzero(progress >= length)
+    k = int(crossed[0]) if crossed.size else len(path) - 1
+    if k == 0:
+        return bool(np.linalg.norm(path[0] - goal) <= goal_radius), float(np.linalg.norm(path[0] - goal))
+    a, b = path[:k], path[1:k + 1]
+    d_goal = float(segment_distance(a, b, np.broadcast_to(goal, a.shape)).min())
+    d_pole = float(segment_distance(a, b, np.zeros_like(a)).min())
+    return d_goal <= goal_radius and d_pole >= clearance, d_goal
 
 
 def rollout_paths(cfg: EnvConfig, scenario: Scenario, act) -> dict:
@@ -63,21 +107,35 @@ def rollout_paths(cfg: EnvConfig, scenario: Scenario, act) -> dict:
         alive &= ~done
     final_goal = np.array([np.linalg.norm(np.array(p[-1]) - g) for p, g in zip(paths, scenario.goal)])
     success = (end == END_GOAL) & (min_pole >= SUCCESS_CLEARANCE)
+    passes = [first_pass(np.array(p), g, cfg.goal_radius, SUCCESS_CLEARANCE) for p, g in zip(paths, scenario.goal)]
     return {"paths": [[[round(x, 3), round(y, 3)] for x, y in p] for p in paths],
             "goal": scenario.goal.round(3).tolist(), "end": [END_NAMES[int(k)] for k in end],
             "min_pole": min_pole.round(3).tolist(), "final_goal_distance": final_goal.round(3).tolist(),
-            "success": success.tolist(), "steps": steps.tolist()}
+            "success": success.tolist(), "success_first_pass": [bool(ok) for ok, _ in passes],
+            "pass_distance": [round(d, 3) for _, d in passes], "steps": steps.tolist()}
 
 
-def evaluate_policy(actor, cfg: EnvConfig, n: int = 15) -> dict:
-    """Deterministic validation episodes of ``actor``."""
+OUTCOME_KEYS = ("success", "success_first_pass", "pass_distance", "end", "min_pole")
+
+
+def evaluate_policy(actor, cfg: EnvConfig, n: int = 15, *, scenario: Scenario | None = None,
+                    sample_seed: int | None = None) -> dict:
+    """Validation episodes of ``actor`` on ``scenario`` (default: the study's ``n`` starts):
+    deterministic actions, or, with ``sample_seed``, actions sampled from the policy (a torch
+    generator forked from that seed, so the episodes are reproducible)."""
     actor.eval()
+    scenario = scenario if scenario is not None else validation_scenario(cfg, n)
 
     def act(batch: USVBatch) -> np.ndarray:
         with torch.no_grad():
-            return actor.to_degrees(actor.mode(torch.as_tensor(batch.observe())))
+            obs = torch.as_tensor(batch.observe())
+            return actor.to_degrees(actor.mode(obs) if sample_seed is None else actor.dist(obs).sample())
 
-    return rollout_paths(cfg, validation_scenario(cfg, n), act)
+    if sample_seed is None:
+        return rollout_paths(cfg, scenario, act)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(int(sample_seed))
+        return rollout_paths(cfg, scenario, act)
 
 
 def evaluate_expert(cfg: EnvConfig, expert: ExpertConfig, rng: np.random.Generator, n: int = 15) -> dict:
@@ -98,16 +156,40 @@ def evaluate_expert(cfg: EnvConfig, expert: ExpertConfig, rng: np.random.Generat
     return rollout_paths(cfg, validation_scenario(cfg, n), act)
 
 
-def bootstrap_success(success: np.ndarray, rng: np.random.Generator, n_boot: int = 2000,
-                      level: float = 0.95) -> tuple[float, float, float]:
-    """Mean success rate of a (seeds, episodes) 0/1 array and its two-level bootstrap interval."""
-    success = np.asarray(success, dtype=np.float64)
-    if success.ndim != 2 or success.size == 0:
-        raise ValueError(f"success must be a non-empty (seeds, episodes) array, got shape {success.shape}")
-    s, e = success.shape
-    seeds = rng.integers(0, s, size=(n_boot, s))
-    eps = rng.integers(0, e, size=(n_boot, e))
-    means = success[seeds[:, :, None], eps[:, None, :]].mean(axis=(1, 2))
-    alpha = (1 - level) / 2
-    lo, hi = np.quantile(means, [alpha, 1 - alpha])
-    return float(success.mean()), float(lo), float(hi)
+def wilson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion k/n (0 <= k <= n, n >= 1)."""
+    from scipy.stats import norm
+
+    if n < 1 or not 0 <= k <= n:
+        raise ValueError(f"wilson needs 0 <= k <= n and n >= 1, got k={k}, n={n}")
+    z = float(norm.ppf(0.5 + level / 2))
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+PAPER_EPISODES = 15
+
+
+def paper_count(percent: float, n: int = PAPER_EPISODES) -> int:
+    """The study's successes out of its 15 validation episodes (86.6 % -> 13)."""
+    return int(round(percent * n / 100.0))
+
+
+def paper_verdict(k: int, n: int, k_paper: int, n_paper: int = PAPER_EPISODES, *, alpha: float = 0.05,
+                  level: float = 0.95) -> tuple[str, float]:
+    """Our k/n against the study's k_paper/n_paper: ``(verdict, Fisher's exact two-sided p)``.
+
+    *not reproduced*: the rates differ (p < ``alpha``); *reproduced*: they do not, and our Wilson
+    interval lies inside the study's (our sample is precise enough to place us within the study's
+    own uncertainty); *inconclusive*: no difference found, but our interval is the wider one there.
+    """
+    from scipy.stats import fisher_exact
+
+    p = float(fisher_exact([[k, n - k], [k_paper, n_paper - k_paper]])[1])
+    if p < alpha:
+        return "not reproduced", p
+    lo, hi = wilson(k, n, level)
+    plo, phi = wilson(k_paper, n_paper, level)
+    return ("reproduced" if plo - 1e-12 <= lo and hi <= phi + 1e-12 else "inconclusive"), p

@@ -1,7 +1,10 @@
 """Success-rate table beside the study's Table 1, and example paths like its Fig. 4.
 
-Everything here is computed from the evaluation record (``pipeline.stages.usv_evaluate``) only.
-A cell "reproduces" when the study's number lies inside our 95 % bootstrap interval.
+Everything here is computed from the evaluation record (``pipeline.stages.usv_evaluate``) and the
+configuration it was made with. The table's rule is first-pass success on the study's 15 starts
+(pooled over seeds), with a Wilson interval; the lenient rule, sampled actions and the extended
+and shifted start sets stand beside it. Each cell is compared with the study's k/15 by Fisher's
+exact test (:func:`pipeline.usv.evaluate.paper_verdict`).
 """
 
 from __future__ import annotations
@@ -16,34 +19,50 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pipeline.usv.evaluate import PAPER_SUCCESS, bootstrap_success  # noqa: E402
+from pipeline.usv.evaluate import PAPER_EPISODES, PAPER_SUCCESS, paper_count, paper_verdict, wilson  # noqa: E402
 
 LABEL = {"gail": "IL", "trpo": "RL"}
+RULE_KEY = {"first_pass": "success_first_pass", "lenient": "success"}
 
 
-def summarise(evaluation: dict[str, Any], rng: np.random.Generator, n_boot: int = 2000,
-              level: float = 0.95) -> list[dict[str, Any]]:
-    """One row per (setup, method): mean success, interval, per-seed rates, the study's value."""
+def _pooled(runs: list[dict], key: str, part: str | None = None) -> tuple[int, int]:
+    flags = [bool(f) for r in runs for f in (r[part] if part else r)[key]] if runs else []
+    return int(sum(flags)), len(flags)
+
+
+def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str, Any]]:
+    """One row per (setup, method): first-pass success on the study's starts (pooled over seeds)
+    with its Wilson interval and per-seed rates, the lenient rule, sampled actions, the extended
+    and shifted sets, the study's value and the verdict against it."""
     rows = []
+    main = RULE_KEY["first_pass"]
     for setup in evaluation["setups"]:
         for method in evaluation["methods"]:
             runs = sorted((r for r in evaluation["runs"] if r["setup"] == setup and r["method"] == method),
                           key=lambda r: r["seed"])
-            succ = np.array([r["success"] for r in runs], dtype=float)
-            mean, lo, hi = bootstrap_success(succ, rng, n_boot, level)
+            k, n = _pooled(runs, main)
+            lo, hi = wilson(k, n, level)
             paper = PAPER_SUCCESS[setup][method]
-            rows.append({
-                "setup": setup, "method": method, "success": 100 * mean, "ci_low": 100 * lo,
-                "ci_high": 100 * hi, "per_seed": [round(100 * float(s.mean()), 1) for s in succ],
-                "paper": paper, "reproduced": bool(100 * lo - 1e-9 <= paper <= 100 * hi + 1e-9),
+            verdict, p = paper_verdict(k, n, paper_count(paper), level=level)
+            row = {
+                "setup": setup, "method": method, "k": k, "n": n, "success": 100 * k / n, "ci_low": 100 * lo,
+                "ci_high": 100 * hi, "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
+                "lenient": 100 * np.divide(*_pooled(runs, RULE_KEY["lenient"])),
+                "paper": paper, "paper_k": paper_count(paper), "fisher_p": p, "verdict": verdict,
                 "min_pole_worst": float(min(min(r["min_pole"]) for r in runs)),
                 "collisions": int(sum(e == "collision" for r in runs for e in r["end"])),
-            })
+            }
+            for part in ("sampled", "extended", "shifted"):
+                if all(part in r for r in runs):
+                    kk, nn = _pooled(runs, main, part)
+                    plo, phi = wilson(kk, nn, level)
+                    row[part] = {"success": 100 * kk / nn, "ci_low": 100 * plo, "ci_high": 100 * phi, "n": nn}
+            rows.append(row)
     return rows
 
 
 def qualitative_claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The study's two headline claims, checked on our means."""
+    """The study's two headline claims, checked on our first-pass rates."""
     by = {(r["setup"], r["method"]): r for r in rows}
     setups = sorted({r["setup"] for r in rows})
     claims = []
@@ -58,52 +77,100 @@ def qualitative_claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return claims
 
 
-def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level: float) -> str:
+def _ci(d: dict | None) -> str:
+    return "-" if d is None else f"{d['success']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
+
+
+def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level: float,
+                   usv: dict[str, Any] | None = None) -> str:
     pct = int(round(level * 100))
-    g_form = ("normalised, G = exp(-d^2 / 2 sigma^2) / (sigma sqrt(2 pi))" if evaluation["reward_normalised"]
-              else "unnormalised, G = exp(-d^2 / 2 sigma^2) in [0, 1]")
+    g_form = ("normalised, G = exp(-d^2 / 2 sigma^2) / (sigma sqrt(2 pi)), as in the study's equations 3-4"
+              if evaluation["reward_normalised"] else "unnormalised, G = exp(-d^2 / 2 sigma^2) (not the study's form)")
+    sets = evaluation.get("sets", {})
+    ext, shf = sets.get("extended", {}), sets.get("shifted", {})
     lines = [
         "# USV steering: GAIL (IL) vs. pure RL (TRPO)",
         "",
-        f"Success over {evaluation['n_episodes']} fixed validation starts x seeds {evaluation['seeds']}; "
-        f"{pct} % two-level bootstrap interval (seeds, starts). RL reward Gaussian form: {g_form}. "
-        "'Reproduced' = the study's value lies inside our interval.",
+        f"First-pass success (the vessel passes within 10 m of the goal on its first approach and never within "
+        f"10 m of the pole) on the study's {evaluation['n_episodes']} validation starts, deterministic actions, "
+        f"pooled over seeds {evaluation['seeds']}, with a {pct} % Wilson interval; per-seed rates beside. "
+        "Lenient: the episode ended in the goal circle within the step cap (a miss that loops back counts). "
+        f"Sampled: actions drawn from the policy. Extended: {ext.get('n_episodes', '-')} starts spread the same way. "
+        f"Shifted: {shf.get('n_episodes', '-')} starts with start-heading noise N(0, {shf.get('heading_noise_deg', '-')} deg) "
+        f"and goals shifted sideways up to {shf.get('goal_offset', '-')} m. Verdict against the study's k/"
+        f"{PAPER_EPISODES}: not reproduced when Fisher's exact test finds the rates differ (p < 0.05), reproduced "
+        "when it does not and our Wilson interval lies inside the study's, else inconclusive. "
+        f"RL reward Gaussian form: {g_form}.",
         "",
-        f"| setup | method | success % | {pct} % CI | per seed | study % | reproduced | collisions | closest approach (m) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| setup | method | first pass % [{pct} % CI] | per seed | lenient % | sampled % | extended % | shifted % | "
+        "study % (k/15) | Fisher p | verdict | collisions | closest approach (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {r['success']:.1f} | "
-                     f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {', '.join(map(str, r['per_seed']))} | "
-                     f"{r['paper']:.1f} | {'yes' if r['reproduced'] else 'no'} | {r['collisions']} | "
-                     f"{r['min_pole_worst']:.1f} |")
+        lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {_ci(r)} ({r['k']}/{r['n']}) | "
+                     f"{', '.join(map(str, r['per_seed']))} | {r['lenient']:.1f} | {_ci(r.get('sampled'))} | "
+                     f"{_ci(r.get('extended'))} | {_ci(r.get('shifted'))} | {r['paper']:.1f} ({r['paper_k']}/15) | "
+                     f"{r['fisher_p']:.3f} | **{r['verdict']}** | {r['collisions']} | {r['min_pole_worst']:.1f} |")
     expert = evaluation["expert"]
-    lines += ["", f"Scripted expert on the same starts: {100 * np.mean(expert['success']):.1f} % success.", ""]
+    fp = expert.get("success_first_pass", expert["success"])
+    lines += ["", f"Scripted expert on the same starts: {100 * np.mean(fp):.1f} % first-pass success "
+              f"({100 * np.mean(expert['success']):.1f} % lenient).", ""]
     for c in qualitative_claims(rows):
         lines.append(f"- Claim: {c['claim']}: {'holds' if c['holds'] else 'does not hold'} here.")
+    if usv is not None:
+        lines += ["", *setup_notes(usv)]
     return "\n".join(lines) + "\n"
+
+
+def setup_notes(usv: dict[str, Any]) -> list[str]:
+    """What the numbers were made with: demonstration source, simulator constants, budgets."""
+    env, exp, train = usv.get("env", {}), usv.get("expert", {}), usv.get("train", {})
+    budgets = train.get("total_steps", {})
+    gail = usv.get("gail", {})
+    return [
+        "## How these numbers were made",
+        "",
+        f"- **Demonstrations**: {exp.get('n_trajectories', '?')} runs of a *scripted helmsman in this same simulator "
+        f"and radar renderer*, clearances {exp.get('clearance_min', '?')}-{exp.get('clearance_max', '?')} m, "
+        f"helm noise {exp.get('noise_deg', '?')} deg, kept only when successful. The study recorded 35 runs of a "
+        "manually driven physical USV with a real radar and trained in simulation on generated radar images; "
+        "there is no such demonstration gap here, which favours IL.",
+        f"- **Simulator**: constant speed {env.get('speed', '?')} m/s, dt {env.get('dt', '?')} s, heading lag "
+        f"tau {env.get('tau', '?')} s (no yaw-rate inertia, no current), heading adjustment clipped to +-30 deg "
+        f"per step; goal {env.get('goal_distance', '?')} m from the start, goal radius {env.get('goal_radius', '?')} m, "
+        f"collision radius {env.get('collision_radius', '?')} m, bounds {env.get('bounds_radius', '?')} m, step cap "
+        f"{env.get('max_steps', '?')}; training starts {env.get('start_min', '?')}-{env.get('start_max', '?')} m from "
+        f"the pole, heading noise {env.get('heading_noise_deg', '?')} deg, goal offset {env.get('goal_offset', '?')} m; "
+        f"radar {env.get('radar_size', '?')} x {env.get('radar_size', '?')} px over +-{env.get('radar_range', '?')} m.",
+        f"- **Budgets**: GAIL {budgets.get('gail', '?'):,} and TRPO {budgets.get('trpo', '?'):,} environment steps per "
+        f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}.",
+    ]
 
 
 def table_csv(rows: list[dict[str, Any]]) -> str:
     buf = io.StringIO()
-    fields = ["setup", "method", "success", "ci_low", "ci_high", "per_seed", "paper", "reproduced",
-              "collisions", "min_pole_worst"]
+    fields = ["setup", "method", "k", "n", "success", "ci_low", "ci_high", "per_seed", "lenient", "sampled",
+              "extended", "shifted", "paper", "paper_k", "fisher_p", "verdict", "collisions", "min_pole_worst"]
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({**{k: r[k] for k in fields}, "per_seed": " ".join(map(str, r["per_seed"])),
-                    "success": f"{r['success']:.2f}", "ci_low": f"{r['ci_low']:.2f}",
-                    "ci_high": f"{r['ci_high']:.2f}", "min_pole_worst": f"{r['min_pole_worst']:.2f}"})
+        w.writerow({**{k: r.get(k) for k in fields}, "per_seed": " ".join(map(str, r["per_seed"])),
+                    **{k: f"{r[k]:.2f}" for k in ("success", "ci_low", "ci_high", "lenient", "min_pole_worst")},
+                    **{k: (f"{r[k]['success']:.2f}" if k in r else "") for k in ("sampled", "extended", "shifted")},
+                    "fisher_p": f"{r['fisher_p']:.4f}"})
     return buf.getvalue()
 
 
 def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str, Any]:
+    expert = evaluation["expert"]
     out: dict[str, Any] = {"reward_normalised": evaluation["reward_normalised"], "seeds": evaluation["seeds"],
-                           "expert_success": float(100 * np.mean(evaluation["expert"]["success"]))}
+                           "expert_success": float(100 * np.mean(expert.get("success_first_pass", expert["success"])))}
     for r in rows:
         key = f"{r['setup']}_{LABEL[r['method']]}"
         out[key] = {"success": round(r["success"], 2), "ci_low": round(r["ci_low"], 2),
-                    "ci_high": round(r["ci_high"], 2), "paper": r["paper"], "reproduced": r["reproduced"]}
+                    "ci_high": round(r["ci_high"], 2), "lenient": round(r["lenient"], 2), "paper": r["paper"],
+                    "fisher_p": round(r["fisher_p"], 4), "verdict": r["verdict"],
+                    **{part: round(r[part]["success"], 2) for part in ("sampled", "extended", "shifted") if part in r}}
     return out
 
 
@@ -126,7 +193,7 @@ def _pick(evaluation, source, setup, success, exclude=frozenset()):
         recs = sorted((r for r in evaluation["runs"] if r["method"] == source and r["setup"] == setup),
                       key=lambda r: r["seed"])
     for rec in recs:
-        for i, s in enumerate(rec["success"]):
+        for i, s in enumerate(rec.get("success_first_pass", rec["success"])):
             key = (source, setup, rec.get("seed"), i)
             if bool(s) == success and key not in exclude:
                 return rec, i, key

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from pipeline.usv.env import EnvConfig
-from pipeline.usv.evaluate import bootstrap_success, rollout_paths, validation_scenario
+from pipeline.usv.evaluate import (extended_scenario, first_pass, paper_count, paper_verdict, rollout_paths,
+                                   validation_scenario, wilson)
 
 
 def test_validation_starts_follow_the_protocol():
@@ -40,17 +41,50 @@ def test_straight_ahead_hits_the_pole_and_a_fixed_detour_succeeds():
     assert all(m >= 10 for m in res["min_pole"]) and all(g <= 10 for g in res["final_goal_distance"])
 
 
-def test_bootstrap_interval():
-    rng = np.random.default_rng(0)
-    assert bootstrap_success(np.ones((3, 15)), rng) == (1.0, 1.0, 1.0)
-    s = np.zeros((3, 15))
-    s[:, :9] = 1  # 60 % in every seed: seed resampling adds nothing, start resampling is binomial
-    mean, lo, hi = bootstrap_success(s, rng, n_boot=4000)
-    assert mean == pytest.approx(0.6)
-    # sd of the mean of 15 Bernoulli(0.6) = sqrt(0.24 / 15) = 0.1265 -> ~ +-0.25
-    assert 0.30 <= lo <= 0.40 and 0.80 <= hi <= 0.87
-    with pytest.raises(ValueError, match="seeds, episodes"):
-        bootstrap_success(np.ones(5), rng)
+def test_wilson_interval_by_hand():
+    # 13/15: p = 0.8667, z = 1.96: centre (p + z^2/2n) / (1 + z^2/n) = 0.7919, half-width 0.1707
+    lo, hi = wilson(13, 15)
+    assert (lo, hi) == pytest.approx((0.6212, 0.9627), abs=5e-4)
+    assert wilson(15, 15)[1] == 1.0 and wilson(15, 15)[0] == pytest.approx(0.7961, abs=5e-4)
+    assert wilson(0, 15)[0] == 0.0
+    with pytest.raises(ValueError, match="0 <= k <= n"):
+        wilson(16, 15)
+
+
+def test_verdicts_against_the_study_use_both_samples():
+    assert paper_count(86.6) == 13 and paper_count(53.3) == 8 and paper_count(100.0) == 15
+    # 45/45 vs 15/15: no difference (p = 1) and our interval [0.921, 1] lies inside [0.796, 1]
+    assert paper_verdict(45, 45, 15) == ("reproduced", pytest.approx(1.0))
+    # 45/45 vs 13/15: Fisher p = C(15, 2) / C(60, 2) = 105 / 1770 = 0.0593 > 0.05, but our interval
+    # reaches above the study's [0.621, 0.963]: inconclusive
+    verdict, p = paper_verdict(45, 45, 13)
+    assert verdict == "inconclusive" and p == pytest.approx(105 / 1770)
+    assert paper_verdict(45, 45, 8)[0] == "not reproduced"
+
+
+def test_first_pass_counts_a_miss_that_loops_back_as_a_failure():
+    goal = np.array([160.0, 0.0])  # start (-60, 0), pole at the origin, goal 220 m away behind it
+    miss = np.array([[-60, 0], [-30, 0], [0, 20], [50, 20], [100, 20], [160, 20], [200, 20], [160, 0]], float)
+    assert first_pass(miss, goal, 10.0, 10.0) == (False, pytest.approx(20.0))  # abeam 20 m off
+    hit = np.array([[-60, 0], [-30, 0], [0, 20], [50, 20], [100, 10], [165, 5]], float)
+    ok, d = first_pass(hit, goal, 10.0, 10.0)
+    # closest point of the segment (100, 10) -> (165, 5) to the goal: t = 3950 / 4250, 5.369 m away
+    assert ok and d == pytest.approx(5.369, abs=1e-3)
+    close = np.array([[-60, 0], [-30, 0], [0, 5], [50, 5], [160, 5]], float)  # 5 m from the pole
+    assert first_pass(close, goal, 10.0, 10.0)[0] is False
+
+
+def test_extended_and_shifted_starts():
+    cfg = EnvConfig(obs_kind="positional")
+    base = extended_scenario(cfg, 200, np.random.default_rng(1))
+    assert np.linalg.norm(base.start, axis=1).min() == pytest.approx(50) and len(base.start) == 200
+    assert np.linalg.norm(base.goal - base.start, axis=1) == pytest.approx(np.full(200, 220.0))
+    shifted = extended_scenario(cfg, 200, np.random.default_rng(2), heading_noise_deg=10, goal_offset=15)
+    assert shifted.start == pytest.approx(base.start)
+    off = np.linalg.norm(shifted.goal - base.goal, axis=1)
+    assert 0 < off.max() <= 15 and off.std() > 0
+    dh = np.degrees((shifted.heading - base.heading + np.pi) % (2 * np.pi) - np.pi)
+    assert 5 < dh.std() < 15
 
 
 def test_path_figure_never_shows_one_episode_twice():

@@ -14,13 +14,20 @@ from pipeline.usv.expert import DemonstrationError
 CONF = Path(__file__).resolve().parents[2] / "conf" / "usv"
 
 
+def composed(name: str) -> dict:
+    """The ``usv`` section as Hydra composes it for ``usv=<name>`` (smoke.yaml extends default.yaml)."""
+    from pipeline.config import compose
+
+    return compose([f"usv={name}"])["usv"]
+
+
 def smoke() -> dict:
-    return yaml.safe_load((CONF / "smoke.yaml").read_text())
+    return composed("smoke")
 
 
 @pytest.mark.parametrize("name", ["default", "smoke"])
 def test_every_config_builds_its_dataclasses(name):
-    usv = yaml.safe_load((CONF / f"{name}.yaml").read_text())
+    usv = composed(name)
     for kind in ("radar", "positional"):
         usvlib.env_config(usv, kind)
     usvlib.reward_config(usv), usvlib.expert_config(usv), usvlib.trpo_config(usv), usvlib.gail_config(usv)
@@ -40,13 +47,22 @@ def test_whole_usv_part_on_smoke_config(tmp_path):
     ev = usv_evaluate.run(usv, tmp_path / "models", tmp_path / "evaluation.json")
     assert len(ev["runs"]) == 8 and all(len(r["success"]) == 15 for r in ev["runs"])
     assert sum(ev["expert"]["success"]) == 15  # the scripted expert solves every validation start
-    rows = usv_report.run(json.loads((tmp_path / "evaluation.json").read_text()), usv["report"], tmp_path / "rep")
+    for r in ev["runs"]:
+        assert len(r["sampled"]["success"]) == 15 and len(r["extended"]["success_first_pass"]) == 20
+        assert len(r["shifted"]["pass_distance"]) == 20
+        # first pass is the stricter rule: it never counts an episode the lenient rule fails
+        assert all(s or not f for s, f in zip(r["success"], r["success_first_pass"]))
+    rows = usv_report.run(json.loads((tmp_path / "evaluation.json").read_text()), usv["report"], tmp_path / "rep",
+                          usv)
     assert len(rows) == 8
+    assert {r["verdict"] for r in rows} <= {"reproduced", "not reproduced", "inconclusive"}
+    assert all(r["n"] == 15 and 0 <= r["ci_low"] <= r["success"] <= r["ci_high"] <= 100 for r in rows)
     metrics = json.loads((tmp_path / "rep" / "metrics.json").read_text())
     assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is False
     assert metrics["gaussian_radar_IL"]["paper"] == 53.3
     table = (tmp_path / "rep" / "table.md").read_text()
     assert "unnormalised" in table and table.count("| gaussian_radar |") == 2
+    assert "Fisher" in table and "scripted helmsman" in table and "5 runs" in table
     assert (tmp_path / "rep" / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 9
 
