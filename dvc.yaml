@@ -344,6 +344,7 @@ stages:
       - usv.seed
       - usv.env
       - usv.expert
+      - usv.demo_gap
     outs:
       - data/usv/demos
   usv_train:
@@ -411,6 +412,44 @@ stages:
       - usv.train.torch_threads
     outs:
       - data/usv/evaluation.json
+  usv_ablation:
+    foreach: ${usv.ablations.variants}
+    do:
+      cmd: python -m pipeline.stages.usv_ablation --variant ${key}
+      deps:
+        - pipeline/stages/usv_ablation.py
+        - pipeline/stages/usv_train.py
+        - pipeline/stages/usv_demos.py
+        - pipeline/usv/__init__.py
+        - pipeline/usv/env.py
+        - pipeline/usv/expert.py
+        - pipeline/usv/policy.py
+        - pipeline/usv/trpo.py
+        - pipeline/usv/gail.py
+        - pipeline/usv/fisher.py
+        - pipeline/usv/evaluate.py
+        - pipeline/__init__.py
+        - pipeline/graph.py
+        - pipeline/io.py
+        - pipeline/params.py
+        - pipeline/scenes/contract.py
+        - pipeline/stages/common.py
+        - data/usv/demos
+      params:
+        - usv.seed
+        - usv.env
+        - usv.reward
+        - usv.expert
+        - usv.demo_gap
+        - usv.trpo
+        - usv.gail
+        - usv.train
+        - usv.evaluate
+        - usv.ablations.setups
+        - usv.ablations.seeds
+        - usv.ablations.variants.${key}
+      outs:
+        - data/usv/ablations/${key}.json
   usv_report:
     cmd: python -m pipeline.stages.usv_report
     deps:
@@ -434,17 +473,22 @@ stages:
       - pipeline/usv/policy.py
       - pipeline/usv/trpo.py
       - data/usv/evaluation.json
+      - data/usv/ablations
     params:
       - usv.report
+      - usv.ablations
       - usv.env
       - usv.expert
       - usv.train
       - usv.gail
       - usv.reward
+      - usv.demo_gap
     outs:
       - reports/usv/table.md:
           cache: false
       - reports/usv/table.csv:
+          cache: false
+      - reports/usv/ablations.md:
           cache: false
     metrics:
       - reports/usv/metrics.json:

@@ -159,7 +159,8 @@ usv:
     sigma_obstacle: 5.0
     sigma_goal: 100.0
     obstacle_weight: 2.0
-    normalised: false
+    normalised: true
+    absorbing: true
   expert:
     n_trajectories: 35
     clearance_min: 15.0
@@ -169,6 +170,13 @@ usv:
     gain_min: 0.4
     gain_max: 0.9
     noise_deg: 2.0
+  demo_gap:
+    tau: null
+    speed: null
+    helm_noise_deg: null
+    radar_speckle: 0.0
+    radar_clutter: 0.0
+    keep_failures: false
   trpo:
     n_envs: 16
     n_steps: 128
@@ -191,7 +199,7 @@ usv:
     d_lr: 0.0003
     d_epochs: 1
     d_batch: 256
-    absorbing: true
+    absorbing: single
     logit_clip: 5.0
   train:
     total_steps:
@@ -214,6 +222,50 @@ usv:
       goal_offset: 15.0
   report:
     ci_level: 0.95
+  ablations:
+    setups:
+    - gaussian_radar
+    - categorical_radar
+    seeds:
+    - 0
+    - 1
+    - 2
+    variants:
+      gail_outcome_absorbing:
+        method: gail
+        note: separate goal and failure absorbing states (this project's earlier default)
+        set:
+          gail:
+            absorbing: outcome
+      gail_no_absorbing:
+        method: gail
+        note: no absorbing state, bootstrap 0 at terminations (Ho and Ermon's GAIL)
+        set:
+          gail:
+            absorbing: none
+      gail_demo_gap:
+        method: gail
+        note: recordings unlike the simulator - slower helm, more helm noise, radar speckle and clutter,
+          failures kept
+        set:
+          demo_gap:
+            tau: 1.0
+            helm_noise_deg: 4.0
+            radar_speckle: 0.3
+            radar_clutter: 0.05
+            keep_failures: true
+      trpo_unnormalised:
+        method: trpo
+        note: reward without 1/(sigma sqrt(2 pi)) (this project's earlier default)
+        set:
+          reward:
+            normalised: false
+      trpo_no_absorbing:
+        method: trpo
+        note: plain bootstrapping at terminations (no -116 failure value)
+        set:
+          reward:
+            absorbing: false
 experts:
   all_pairs_max_states: 4000
 splits:

@@ -24,7 +24,8 @@ reward:                    # pure-RL reward, pipeline.usv.env.RewardConfig
   sigma_obstacle: 5.0
   sigma_goal: 100.0
   obstacle_weight: 2.0
-  normalised: false        # true: G carries 1/(sigma sqrt(2 pi)) as written in the study
+  normalised: true         # G carries 1/(sigma sqrt(2 pi)) as in the study's equations 3-4; false drops it
+  absorbing: true          # RL terminal values: goal 0, failure r_min / (1 - gamma) (not in the study); false: bootstrap 0
 expert:                    # pipeline.usv.expert.ExpertConfig
   n_trajectories: 35
   clearance_min: 15.0
@@ -34,6 +35,13 @@ expert:                    # pipeline.usv.expert.ExpertConfig
   gain_min: 0.4
   gain_max: 0.9
   noise_deg: 2.0
+demo_gap:                  # pipeline.usv.expert.DemoGapConfig: recordings unlike the simulator (default: none)
+  tau: null                # s, the recording vessel's heading lag (null: the simulator's)
+  speed: null              # m/s, the recording vessel's speed (null: the simulator's)
+  helm_noise_deg: null     # helm noise while recording (null: expert.noise_deg)
+  radar_speckle: 0.0       # recorded radar pixels x (1 + N(0, s))
+  radar_clutter: 0.0       # + |N(0, c)| sea clutter on the recorded images
+  keep_failures: false     # keep failed recordings too (real recordings are not filtered)
 trpo:                      # pipeline.usv.trpo.TRPOConfig
   n_envs: 16
   n_steps: 128
@@ -56,7 +64,7 @@ gail:                      # pipeline.usv.gail.GAILConfig
   d_lr: 0.0003
   d_epochs: 1
   d_batch: 256
-  absorbing: true
+  absorbing: single         # single (one absorbing state, DAC) | outcome (goal and fail states) | none (bootstrap 0)
   logit_clip: 5.0
 train:
   total_steps:             # environment steps per training run
@@ -79,3 +87,27 @@ evaluate:
     goal_offset: 15.0
 report:
   ci_level: 0.95           # Wilson intervals on the pooled validation episodes
+ablations:                 # stage usv_ablation@<variant>: one change against these defaults at a time
+  setups: [gaussian_radar, categorical_radar]   # radar IL is where our rates and the study's differ most
+  seeds: [0, 1, 2]
+  variants:                # method: what is trained; set: merged into this file's settings
+    gail_outcome_absorbing:
+      method: gail
+      note: separate goal and failure absorbing states (this project's earlier default)
+      set: {gail: {absorbing: outcome}}
+    gail_no_absorbing:
+      method: gail
+      note: no absorbing state, bootstrap 0 at terminations (Ho and Ermon's GAIL)
+      set: {gail: {absorbing: none}}
+    gail_demo_gap:
+      method: gail
+      note: recordings unlike the simulator - slower helm, more helm noise, radar speckle and clutter, failures kept
+      set: {demo_gap: {tau: 1.0, helm_noise_deg: 4.0, radar_speckle: 0.3, radar_clutter: 0.05, keep_failures: true}}
+    trpo_unnormalised:
+      method: trpo
+      note: reward without 1/(sigma sqrt(2 pi)) (this project's earlier default)
+      set: {reward: {normalised: false}}
+    trpo_no_absorbing:
+      method: trpo
+      note: plain bootstrapping at terminations (no -116 failure value)
+      set: {reward: {absorbing: false}}

@@ -22,3 +22,6 @@ evaluate:
     n_episodes: 20
   shifted:
     n_episodes: 20
+ablations:
+  setups: [categorical_radar]
+  seeds: [0]

@@ -1,7 +1,7 @@
 """Stage ``usv_demos``: 35 scripted-expert trajectories, recorded once per observation kind.
 
 Writes ``<out_dir>/demos_radar.npz`` and ``<out_dir>/demos_positional.npz`` (same trajectories).
-Reads ``usv.seed``, ``usv.env`` and ``usv.expert``.
+Reads ``usv.seed``, ``usv.env``, ``usv.expert`` and ``usv.demo_gap`` (the recording conditions).
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ def demo_path(out_dir: str | Path, obs_kind: str) -> Path:
 def run(usv: dict[str, Any], out_dir: str | Path = OUT_DIR) -> dict[str, Demonstrations]:
     """Collect and write the demonstrations; returns them by observation kind."""
     cfgs = {kind: usvlib.env_config(usv, kind) for kind in ("radar", "positional")}
-    demos = collect_demonstrations(cfgs, usvlib.expert_config(usv), np.random.default_rng(int(usv["seed"])))
+    demos = collect_demonstrations(cfgs, usvlib.expert_config(usv), np.random.default_rng(int(usv["seed"])),
+                                   gap=usvlib.demo_gap_config(usv))
     with atomic_path(out_dir, directory=True) as tmp:
         for kind, demo in demos.items():
             demo.save(demo_path(tmp, kind))

@@ -1,6 +1,7 @@
 """Stage ``usv_report``: table, metrics and example-path figure from the evaluation record only.
 
-Writes ``<out_dir>/table.md``, ``table.csv``, ``metrics.json`` and ``paths.png``. Reads
+Writes ``<out_dir>/table.md``, ``table.csv``, ``ablations.md`` (from ``data/usv/ablations/``),
+``metrics.json`` and ``paths.png``. Reads
 ``usv.report`` and, for the notes on how the numbers were made, ``usv.env``, ``usv.expert``,
 ``usv.train``, ``usv.gail`` and ``usv.reward``.
 """
@@ -18,10 +19,23 @@ from pipeline.stages.usv_evaluate import OUT as EVAL_PATH
 from pipeline.usv import report
 
 OUT_DIR = Path("reports/usv")
+ABLATIONS_DIR = Path("data/usv/ablations")
+
+
+def read_ablations(usv: dict[str, Any] | None, ablations_dir: str | Path = ABLATIONS_DIR) -> list[dict]:
+    """The ablation records of the variants ``usv.ablations.variants`` names, in that order."""
+    names = list(((usv or {}).get("ablations") or {}).get("variants") or {})
+    out = []
+    for name in names:
+        path = Path(ablations_dir) / f"{name}.json"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: missing; run `dvc repro usv_ablation@{name}`")
+        out.append(json.loads(path.read_text()))
+    return out
 
 
 def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = OUT_DIR,
-        usv: dict[str, Any] | None = None) -> list[dict]:
+        usv: dict[str, Any] | None = None, ablations: list[dict] | None = None) -> list[dict]:
     level = float(report_params["ci_level"])
     if not 0.0 < level < 1.0:
         raise ValueError(f"usv.report.ci_level: {level}; expected a level in (0, 1), e.g. 0.95")
@@ -29,6 +43,7 @@ def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str 
     out_dir = Path(out_dir)
     write_text(out_dir / "table.md", report.table_markdown(rows, evaluation, level, usv))
     write_text(out_dir / "table.csv", report.table_csv(rows))
+    write_text(out_dir / "ablations.md", report.ablations_markdown(report.ablation_rows(ablations or [], evaluation)))
     write_json(out_dir / "metrics.json", report.metrics(rows, evaluation))
     with atomic_path(out_dir / "paths.png") as tmp:
         report.plot_paths(evaluation, tmp)
@@ -39,11 +54,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", default="params.yaml")
     parser.add_argument("--evaluation", default=str(EVAL_PATH))
+    parser.add_argument("--ablations", default=str(ABLATIONS_DIR))
     parser.add_argument("--out", default=str(OUT_DIR))
     args = parser.parse_args(argv)
     usv = get(load_params(args.params), "usv", source=args.params)
     evaluation = json.loads(Path(args.evaluation).read_text())
-    run(evaluation, usv["report"], args.out, usv)
+    run(evaluation, usv["report"], args.out, usv, read_ablations(usv, args.ablations))
     print((Path(args.out) / "table.md").read_text())
 
 

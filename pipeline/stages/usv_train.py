@@ -79,7 +79,8 @@ def run(setup: str, method: str, seed: int, usv: dict[str, Any], demos_dir: str 
         bar.set_postfix(goal=f"{info['goal_rate']:.2f}", ret=f"{info['env_return']:.1f}")
 
     if method == "trpo":
-        log = trpo.learn(actor, critic, venv, tcfg, total_steps, gen, reward_cfg.r_max, reward_cfg.r_min, tick)
+        r_goal, r_fail = (reward_cfg.r_max, reward_cfg.r_min) if reward_cfg.absorbing else (0.0, 0.0)
+        log = trpo.learn(actor, critic, venv, tcfg, total_steps, gen, r_goal, r_fail, tick)
     else:
         expert = gail.ExpertSet(demo.obs, demo.actions, demo.ends, action_type, gcfg.absorbing)
         log = gail.learn(actor, critic, disc, venv, expert, tcfg, gcfg, total_steps, gen, tick)

@@ -15,7 +15,7 @@ import dataclasses
 from typing import Any
 
 from pipeline.usv.env import EnvConfig, RewardConfig, SetupError, parse_setup
-from pipeline.usv.expert import ExpertConfig
+from pipeline.usv.expert import DemoGapConfig, ExpertConfig
 from pipeline.usv.gail import GAILConfig
 from pipeline.usv.trpo import TRPOConfig
 
@@ -43,6 +43,10 @@ def expert_config(usv: dict[str, Any]) -> ExpertConfig:
     return _build(ExpertConfig, usv.get("expert"), "expert")
 
 
+def demo_gap_config(usv: dict[str, Any]) -> DemoGapConfig:
+    return _build(DemoGapConfig, usv.get("demo_gap"), "demo_gap")
+
+
 def trpo_config(usv: dict[str, Any]) -> TRPOConfig:
     return _build(TRPOConfig, usv.get("trpo"), "trpo")
 
@@ -51,5 +55,5 @@ def gail_config(usv: dict[str, Any]) -> GAILConfig:
     return _build(GAILConfig, usv.get("gail"), "gail")
 
 
-__all__ = ["SetupError", "env_config", "expert_config", "gail_config", "parse_setup", "reward_config",
+__all__ = ["SetupError", "demo_gap_config", "env_config", "expert_config", "gail_config", "parse_setup", "reward_config",
            "trpo_config"]

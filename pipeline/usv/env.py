@@ -248,7 +248,13 @@ class RewardConfig:
     sigma_obstacle: float = 5.0  # m
     sigma_goal: float = 100.0  # m
     obstacle_weight: float = 2.0
-    normalised: bool = False  # apply 1/(sigma sqrt(2pi)); False keeps G in [0, 1] as the text says
+    # apply 1/(sigma sqrt(2 pi)) as equations 3-4 of the study write G; False drops it (G then peaks
+    # at 1; the normalised peaks, 0.080 and 0.004, are in [0, 1] too)
+    normalised: bool = True
+    # RL's terminal values: a goal enters an absorbing state worth r_max = 0 per step, a failure one
+    # worth r_min / (1 - gamma) in all (-300 unnormalised, -116 normalised). The study does not
+    # describe this; False bootstraps 0 at every termination, as plain TRPO does.
+    absorbing: bool = True
 
     def __call__(self, pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
         d_obs = np.linalg.norm(pos, axis=-1)  # pole at the origin

@@ -16,6 +16,11 @@ Human-like variability, drawn once per trajectory unless said otherwise:
 * helm noise: AR(1) in degrees, ``e_t = 0.8 e_{t-1} + N(0, noise_deg)``, redrawn every step.
 
 Only trajectories that reach the goal without coming within 10 m of the pole are kept.
+
+A *demonstration gap* (:class:`DemoGapConfig`, all off by default) makes the recordings differ
+from the training simulator as the study's did (a physical vessel and a real radar, trained on
+simulated images): another heading lag or speed for the recording vessel, more helm noise,
+speckle and clutter on the recorded radar images, and failed runs kept.
 """
 
 from __future__ import annotations
@@ -48,6 +53,44 @@ class ExpertConfig:
     gain_min: float = 0.4
     gain_max: float = 0.9
     noise_deg: float = 2.0
+
+
+@dataclasses.dataclass(frozen=True)
+class DemoGapConfig:
+    """How the recordings differ from the training simulator; the defaults are no difference."""
+
+    tau: float | None = None  # s, the recording vessel's heading lag (None: the simulator's)
+    speed: float | None = None  # m/s, the recording vessel's speed (None: the simulator's)
+    helm_noise_deg: float | None = None  # replaces the expert's noise_deg while recording
+    radar_speckle: float = 0.0  # recorded radar pixels times (1 + N(0, radar_speckle))
+    radar_clutter: float = 0.0  # plus |N(0, radar_clutter)| on every pixel (sea clutter), clipped to [0, 1]
+    keep_failures: bool = False  # keep every recorded run, not only the successful ones
+
+    def __post_init__(self) -> None:
+        for name in ("tau", "speed", "helm_noise_deg"):
+            v = getattr(self, name)
+            if v is not None and not (np.isfinite(v) and v > (0 if name != "helm_noise_deg" else -1e-12)):
+                raise SetupError(f"usv.demo_gap.{name}: {v}; expected a positive number or null")
+        for name in ("radar_speckle", "radar_clutter"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise SetupError(f"usv.demo_gap.{name}: {v}; expected a number >= 0")
+
+    @property
+    def active(self) -> bool:
+        return self != DemoGapConfig()
+
+
+def _recorded_radar(obs: np.ndarray, size: int, gap: DemoGapConfig, rng: np.random.Generator) -> np.ndarray:
+    """Speckle and clutter on the image part of radar observations (the goal features untouched)."""
+    img = obs[:, : size * size]
+    if gap.radar_speckle:
+        img = img * (1.0 + rng.normal(0.0, gap.radar_speckle, img.shape))
+    if gap.radar_clutter:
+        img = img + np.abs(rng.normal(0.0, gap.radar_clutter, img.shape))
+    out = obs.copy()
+    out[:, : size * size] = np.clip(img, 0.0, 1.0)
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,18 +196,27 @@ def expert_actions(batch: USVBatch, params: dict[str, np.ndarray], noise: np.nda
 
 
 def collect_demonstrations(env_cfgs: dict[str, EnvConfig], expert: ExpertConfig,
-                           rng: np.random.Generator, max_rounds: int = 20) -> dict[str, Demonstrations]:
-    """Drive the expert until ``expert.n_trajectories`` successful episodes exist.
+                           rng: np.random.Generator, max_rounds: int = 20,
+                           gap: DemoGapConfig | None = None) -> dict[str, Demonstrations]:
+    """Drive the expert until ``expert.n_trajectories`` successful episodes exist (any episodes,
+    with ``gap.keep_failures``).
 
     ``env_cfgs`` maps a name to an environment configuration that differ only in the observation
-    (e.g. radar and positional); the same trajectories are recorded once per configuration.
+    (e.g. radar and positional); the same trajectories are recorded once per configuration, under
+    the recording conditions of ``gap``.
     """
+    gap = gap or DemoGapConfig()
     cfgs = list(env_cfgs.values())
     base = cfgs[0]
     for c in cfgs[1:]:
         if dataclasses.replace(c, obs_kind=base.obs_kind, radar_size=base.radar_size) != base:
             raise SetupError("collect_demonstrations: configurations may differ only in observations")
-    batches = {name: USVBatch(c, expert.n_trajectories) for name, c in env_cfgs.items()}
+    recording = {name: dataclasses.replace(c, **{k: getattr(gap, k) for k in ("tau", "speed")
+                                                 if getattr(gap, k) is not None})
+                 for name, c in env_cfgs.items()}
+    if gap.helm_noise_deg is not None:
+        expert = dataclasses.replace(expert, noise_deg=gap.helm_noise_deg)
+    batches = {name: USVBatch(c, expert.n_trajectories) for name, c in recording.items()}
     kept: list[dict] = []
     for _ in range(max_rounds):
         n = expert.n_trajectories
@@ -203,7 +255,7 @@ def collect_demonstrations(env_cfgs: dict[str, EnvConfig], expert: ExpertConfig,
         for i in range(n):
             if len(kept) >= expert.n_trajectories:
                 break
-            if ends[i] != END_GOAL or min_pole[i] < SUCCESS_CLEARANCE:
+            if not gap.keep_failures and (ends[i] != END_GOAL or min_pole[i] < SUCCESS_CLEARANCE):
                 continue
             L = lengths[i]
             kept.append({
@@ -218,8 +270,11 @@ def collect_demonstrations(env_cfgs: dict[str, EnvConfig], expert: ExpertConfig,
         raise RuntimeError(f"expert succeeded only {len(kept)} times in {max_rounds} rounds")
     out = {}
     for name, c in env_cfgs.items():
+        obs = np.concatenate([k["obs"][name] for k in kept]).astype(np.float32)
+        if c.obs_kind == "radar" and (gap.radar_speckle or gap.radar_clutter):
+            obs = _recorded_radar(obs, c.radar_size, gap, rng).astype(np.float32)
         out[name] = Demonstrations(
-            obs=np.concatenate([k["obs"][name] for k in kept]).astype(np.float32),
+            obs=obs,
             actions=np.concatenate([k["actions"] for k in kept]),
             positions=np.concatenate([k["positions"] for k in kept]),
             goals=np.stack([k["goal"] for k in kept]),

@@ -20,9 +20,19 @@ a loss, so the policy is paid for ending early, by collision if need be. Instead
 reward is learned like any other (after Kostrikov et al. 2019, DAC): the discriminator also sees
 absorbing samples, flagged by a one-hot [goal, fail] input with zero observation and action, one
 per terminated episode, from the expert (who always ends at the goal) and from the policy. The
-return after a termination of kind k is then ``f(D(abs_k)) / (1 - gamma)``. Goal and failure
-are separate absorbing states because the environment's ending rules distinguish them; the
-expert never fails, so ``D(abs_fail)`` is driven to 0 and failing gets the lowest reward there is.
+return after a termination of kind k is then ``f(D(abs_k)) / (1 - gamma)``.
+
+``absorbing`` picks the states:
+
+* ``"single"`` (the default): one absorbing state for every termination, as in DAC. It removes the
+  bias of bootstrapping with 0 without telling the discriminator how an episode ended: the
+  discriminator only sees that the policy terminates (more often than the expert, when it fails).
+  The study's GAIL (Ho & Ermon's) has no absorbing state at all; this is the smallest change that
+  keeps ``"positive"`` from paying the policy for never arriving.
+* ``"outcome"``: separate goal and failure states. The expert never fails, so ``D(abs_fail)`` is
+  driven to 0 and failing gets the lowest reward there is: an outcome label that the study's GAIL
+  never sees.
+* ``"none"``: bootstrap with 0 at terminations, as Ho & Ermon's GAIL does.
 A *truncated* episode (step cap) did not end in the MDP: it bootstraps with ``V(x_T)``.
 Logits are clipped to +-``logit_clip`` so that ``f`` and the absorbing values stay finite.
 """
@@ -40,6 +50,7 @@ from pipeline.usv.env import END_GOAL, SetupError, bin_to_degrees, degrees_to_bi
 from pipeline.usv.policy import Discriminator
 
 REWARD_FORMS = ("positive", "negative", "logit")
+ABSORBING = ("single", "outcome", "none")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,12 +61,14 @@ class GAILConfig:
     d_lr: float = 3e-4  # discriminator Adam learning rate
     d_epochs: int = 1  # passes over the policy batch per iteration
     d_batch: int = 256  # policy (and as many expert) pairs per discriminator minibatch
-    absorbing: bool = True  # learn absorbing-state rewards (False: bootstrap 0 at terminations)
+    absorbing: str = "single"  # absorbing states: single | outcome | none (module docstring)
     logit_clip: float = 5.0  # |logit| bound for rewards
 
     def __post_init__(self) -> None:
         if self.reward_form not in REWARD_FORMS:
             raise SetupError(f"unknown gail reward_form '{self.reward_form}'; valid: {', '.join(REWARD_FORMS)}")
+        if self.absorbing not in ABSORBING:  # (true / false were "outcome" / "none" before)
+            raise SetupError(f"usv.gail.absorbing: {self.absorbing!r}; valid: {', '.join(ABSORBING)}")
 
 
 def reward_from_logit(logit: torch.Tensor, form: str) -> torch.Tensor:
@@ -73,12 +86,12 @@ class ExpertSet:
     """Expert pairs (obs, degrees, absorbing flags) as tensors, absorbing samples appended."""
 
     def __init__(self, obs: np.ndarray, actions_deg: np.ndarray, ends: np.ndarray, action_type: str,
-                 absorbing: bool):
+                 absorbing: str):
         if action_type == "categorical":  # the policy can only emit bin centres
             actions_deg = bin_to_degrees(degrees_to_bin(actions_deg))
         flags = np.zeros((len(obs), 2), dtype=np.float32)
-        if absorbing:
-            obs, actions_deg, flags = _with_absorbing(obs, actions_deg, flags, ends)
+        if absorbing != "none":
+            obs, actions_deg, flags = _with_absorbing(obs, actions_deg, flags, ends, absorbing)
         self.obs = torch.as_tensor(obs, dtype=torch.float32)
         self.act = torch.as_tensor(actions_deg, dtype=torch.float32)
         self.flags = torch.as_tensor(flags)
@@ -87,13 +100,14 @@ class ExpertSet:
         return len(self.obs)
 
 
-def _with_absorbing(obs, deg, flags, end_codes):
-    """Append one absorbing sample per end code (goal -> [1, 0], any failure -> [0, 1])."""
+def _with_absorbing(obs, deg, flags, end_codes, mode: str = "outcome"):
+    """Append one absorbing sample per end code: ``"outcome"``: goal -> [1, 0], any failure ->
+    [0, 1]; ``"single"``: every termination -> [1, 0] (one state)."""
     k = len(end_codes)
     if k == 0:
         return obs, deg, flags
     abs_flags = np.zeros((k, 2), dtype=np.float32)
-    goal = np.asarray(end_codes) == END_GOAL
+    goal = (np.asarray(end_codes) == END_GOAL) | (mode == "single")
     abs_flags[goal, 0] = 1.0
     abs_flags[~goal, 1] = 1.0
     return (np.concatenate([obs, np.zeros((k, obs.shape[1]), dtype=obs.dtype)]),
@@ -136,10 +150,12 @@ def gail_rewards(disc: Discriminator, ro: trpo.Rollout, cfg: GAILConfig, gamma: 
         logit = disc(torch.as_tensor(ro.obs.reshape(-1, d)), torch.as_tensor(ro.actions_deg.reshape(-1), dtype=torch.float32),
                      torch.zeros(T * n, 2)).clamp(-cfg.logit_clip, cfg.logit_clip)
         r = reward_from_logit(logit, cfg.reward_form).numpy().reshape(T, n)
-        if not cfg.absorbing:
+        if cfg.absorbing == "none":
             return r, np.zeros((T, n)), (0.0, 0.0)
         abs_logit = disc(torch.zeros(2, d), torch.zeros(2), torch.eye(2)).clamp(-cfg.logit_clip, cfg.logit_clip)
         r_goal, r_fail = reward_from_logit(abs_logit, cfg.reward_form).tolist()
+        if cfg.absorbing == "single":  # one state: every termination is worth the same
+            r_fail = r_goal
     return r, trpo.absorbing_values(ro.end, ro.terminated, r_goal, r_fail, gamma), (r_goal, r_fail)
 
 
@@ -157,8 +173,8 @@ def learn(actor, critic, disc: Discriminator, venv, expert: ExpertSet, tcfg: trp
         T, n, d = ro.obs.shape
         p_obs, p_deg = ro.obs.reshape(-1, d), ro.actions_deg.reshape(-1)
         p_flags = np.zeros((T * n, 2), dtype=np.float32)
-        if gcfg.absorbing:
-            p_obs, p_deg, p_flags = _with_absorbing(p_obs, p_deg, p_flags, ro.end[ro.terminated])
+        if gcfg.absorbing != "none":
+            p_obs, p_deg, p_flags = _with_absorbing(p_obs, p_deg, p_flags, ro.end[ro.terminated], gcfg.absorbing)
         dstats = train_discriminator(disc, d_opt, expert, p_obs, p_deg, p_flags, gcfg, gen)
         rewards, tv, (r_goal, r_fail) = gail_rewards(disc, ro, gcfg, tcfg.gamma)
         info = trpo.update(actor, critic, vf_opt, ro, rewards, tv, tcfg, gen)

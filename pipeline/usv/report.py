@@ -127,14 +127,23 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
     env, exp, train = usv.get("env", {}), usv.get("expert", {}), usv.get("train", {})
     budgets = train.get("total_steps", {})
     gail = usv.get("gail", {})
+    gap = {k: v for k, v in (usv.get("demo_gap") or {}).items() if v not in (None, 0, 0.0, False)}
+    if gap:
+        demos = (f"- **Demonstrations**: {exp.get('n_trajectories', '?')} runs of a *scripted helmsman* recorded under "
+                 "conditions unlike the training simulator (" + ", ".join(f"{k} {v}" for k, v in gap.items()) +
+                 f"), clearances {exp.get('clearance_min', '?')}-{exp.get('clearance_max', '?')} m. The study "
+                 "recorded 35 runs of a manually driven physical USV with a real radar.")
+    else:
+        demos = (f"- **Demonstrations**: {exp.get('n_trajectories', '?')} runs of a *scripted helmsman in this same "
+                 f"simulator and radar renderer*, clearances {exp.get('clearance_min', '?')}-"
+                 f"{exp.get('clearance_max', '?')} m, helm noise {exp.get('noise_deg', '?')} deg, kept only when "
+                 "successful. The study recorded 35 runs of a manually driven physical USV with a real radar and "
+                 "trained in simulation on generated radar images; there is no such demonstration gap here "
+                 "(`usv.demo_gap` adds one), which favours IL.")
     return [
         "## How these numbers were made",
         "",
-        f"- **Demonstrations**: {exp.get('n_trajectories', '?')} runs of a *scripted helmsman in this same simulator "
-        f"and radar renderer*, clearances {exp.get('clearance_min', '?')}-{exp.get('clearance_max', '?')} m, "
-        f"helm noise {exp.get('noise_deg', '?')} deg, kept only when successful. The study recorded 35 runs of a "
-        "manually driven physical USV with a real radar and trained in simulation on generated radar images; "
-        "there is no such demonstration gap here, which favours IL.",
+        demos,
         f"- **Simulator**: constant speed {env.get('speed', '?')} m/s, dt {env.get('dt', '?')} s, heading lag "
         f"tau {env.get('tau', '?')} s (no yaw-rate inertia, no current), heading adjustment clipped to +-30 deg "
         f"per step; goal {env.get('goal_distance', '?')} m from the start, goal radius {env.get('goal_radius', '?')} m, "
@@ -144,6 +153,10 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
         f"radar {env.get('radar_size', '?')} x {env.get('radar_size', '?')} px over +-{env.get('radar_range', '?')} m.",
         f"- **Budgets**: GAIL {budgets.get('gail', '?'):,} and TRPO {budgets.get('trpo', '?'):,} environment steps per "
         f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}.",
+        f"- **RL terminal values**: `usv.reward.absorbing: {usv.get('reward', {}).get('absorbing', '?')}` - a goal "
+        "is worth 0 per step for ever after, a collision or leaving the area r_min / (1 - gamma) (-116 with the "
+        "normalised reward). The study does not describe this; the ablation `trpo_no_absorbing` measures plain "
+        "bootstrapping (false) instead.",
     ]
 
 
@@ -172,6 +185,51 @@ def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str,
                     "fisher_p": round(r["fisher_p"], 4), "verdict": r["verdict"],
                     **{part: round(r[part]["success"], 2) for part in ("sampled", "extended", "shifted") if part in r}}
     return out
+
+
+def ablation_rows(ablations: list[dict[str, Any]], evaluation: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per (variant, setup): first-pass and lenient success of the variant beside the defaults' on
+    the same seeds (from ``evaluation``), on the study's starts and on the extended set, with
+    Fisher's exact test of variant against default on the study's starts (pooled over seeds)."""
+    from scipy.stats import fisher_exact
+
+    main = RULE_KEY["first_pass"]
+    rows = []
+    for ab in ablations:
+        for setup in ab["setups"]:
+            runs = [r for r in ab["runs"] if r["setup"] == setup]
+            base = [r for r in evaluation["runs"]
+                    if r["setup"] == setup and r["method"] == ab["method"] and r["seed"] in ab["seeds"]]
+            k, n = _pooled(runs, main)
+            row = {"variant": ab["variant"], "note": ab.get("note", ""), "method": ab["method"], "setup": setup,
+                   "k": k, "n": n, "success": 100 * k / max(n, 1),
+                   "lenient": 100 * np.divide(*_pooled(runs, RULE_KEY["lenient"])) if n else float("nan"),
+                   "extended": 100 * np.divide(*_pooled(runs, main, "extended")) if n else float("nan")}
+            if base and len(base) == len(runs):
+                kd, nd = _pooled(base, main)
+                row.update(default_k=kd, default_n=nd, default=100 * kd / nd,
+                           default_extended=(100 * np.divide(*_pooled(base, main, "extended"))
+                                             if all("extended" in r for r in base) else float("nan")),
+                           fisher_p=float(fisher_exact([[k, n - k], [kd, nd - kd]])[1]))
+            rows.append(row)
+    return rows
+
+
+def ablations_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = ["# USV ablations: one change at a time against the defaults", "",
+             "First-pass success on the study's 15 starts pooled over the seeds (k/n), the lenient rule, and the "
+             "extended starts; the defaults' numbers on the same setups and seeds beside them (from the main "
+             "runs); Fisher's exact test of variant against default on the 15 starts.", "",
+             "| variant | method | setup | first pass % (k/n) | default % (k/n) | Fisher p | lenient % | "
+             "extended % | default extended % | what changes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        d = (f"{r['default']:.1f} ({r['default_k']}/{r['default_n']})" if "default" in r else "-")
+        p = f"{r['fisher_p']:.3f}" if "fisher_p" in r else "-"
+        de = f"{r['default_extended']:.1f}" if np.isfinite(r.get("default_extended", float("nan"))) else "-"
+        lines.append(f"| {r['variant']} | {LABEL[r['method']]} | {r['setup']} | {r['success']:.1f} ({r['k']}/{r['n']}) "
+                     f"| {d} | {p} | {r['lenient']:.1f} | {r['extended']:.1f} | {de} | {r['note']} |")
+    return "\n".join(lines) + "\n"
 
 
 PANELS = [  # (title, source, setup, success wanted)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from pipeline.usv.env import END_GOAL, EnvConfig
+from pipeline.usv.env import END_GOAL, EnvConfig, SetupError
 from pipeline.usv.expert import DemonstrationError, Demonstrations, ExpertConfig, collect_demonstrations
 
 
@@ -64,3 +64,30 @@ def test_expert_demonstrations_are_35_clean_successes():
     assert len(set(sides)) == 2 and len(set(r.episode_lengths.tolist())) > 1
     again = collect_demonstrations(cfgs, ExpertConfig(), np.random.default_rng(0))["radar"]
     assert np.array_equal(again.obs, r.obs)
+
+
+def test_a_demonstration_gap_changes_the_recordings_and_none_changes_nothing():
+    import dataclasses
+
+    from pipeline.usv.env import EnvConfig
+    from pipeline.usv.expert import DemoGapConfig, ExpertConfig, collect_demonstrations
+
+    cfgs = {"radar": EnvConfig(obs_kind="radar", radar_size=16), "positional": EnvConfig(obs_kind="positional")}
+    ex = ExpertConfig(n_trajectories=4)
+    plain = collect_demonstrations(cfgs, ex, np.random.default_rng(3))
+    neutral = collect_demonstrations(cfgs, ex, np.random.default_rng(3), gap=DemoGapConfig())
+    assert np.array_equal(plain["radar"].obs, neutral["radar"].obs) and not DemoGapConfig().active
+    noisy = collect_demonstrations(cfgs, ex, np.random.default_rng(3), gap=DemoGapConfig(radar_speckle=0.3,
+                                                                                          radar_clutter=0.05))
+    # the same runs (same positions), only the recorded radar images differ, within [0, 1]
+    assert np.array_equal(plain["radar"].positions, noisy["radar"].positions)
+    img = 16 * 16
+    assert not np.array_equal(plain["radar"].obs[:, :img], noisy["radar"].obs[:, :img])
+    assert np.array_equal(plain["radar"].obs[:, img:], noisy["radar"].obs[:, img:])
+    assert 0.0 <= noisy["radar"].obs[:, :img].min() and noisy["radar"].obs[:, :img].max() <= 1.0
+    assert np.array_equal(plain["positional"].obs, noisy["positional"].obs)
+    slow = collect_demonstrations(cfgs, ex, np.random.default_rng(3), gap=DemoGapConfig(tau=2.0, helm_noise_deg=6.0))
+    assert not np.array_equal(plain["radar"].positions[:10], slow["radar"].positions[:10])
+    assert dataclasses.replace(DemoGapConfig(), keep_failures=True).active
+    with pytest.raises(SetupError, match="usv.demo_gap.tau: -1"):
+        DemoGapConfig(tau=-1.0)

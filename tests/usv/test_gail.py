@@ -23,6 +23,12 @@ def test_absorbing_samples_are_flagged_by_end_kind():
                                            np.array([END_GOAL, END_BOUNDS]))
     assert obs[2:].sum() == 0 and deg.tolist() == [1, 1, 0, 0]
     assert flags.tolist() == [[0, 0], [0, 0], [1, 0], [0, 1]]
+    # one absorbing state: the goal and the failure look the same to the discriminator
+    _, _, single = gail._with_absorbing(np.ones((2, 3), np.float32), np.ones(2), np.zeros((2, 2), np.float32),
+                                        np.array([END_GOAL, END_BOUNDS]), "single")
+    assert single.tolist() == [[0, 0], [0, 0], [1, 0], [1, 0]]
+    with pytest.raises(SetupError, match="usv.gail.absorbing: True; valid: single, outcome, none"):
+        gail.GAILConfig(absorbing=True)
 
 
 class PointLine:

@@ -7,7 +7,7 @@ import torch
 import yaml
 
 from pipeline import usv as usvlib
-from pipeline.stages import usv_demos, usv_evaluate, usv_report, usv_train
+from pipeline.stages import usv_ablation, usv_demos, usv_evaluate, usv_report, usv_train
 from pipeline.usv.env import SetupError
 from pipeline.usv.expert import DemonstrationError
 
@@ -52,16 +52,22 @@ def test_whole_usv_part_on_smoke_config(tmp_path):
         assert len(r["shifted"]["pass_distance"]) == 20
         # first pass is the stricter rule: it never counts an episode the lenient rule fails
         assert all(s or not f for s, f in zip(r["success"], r["success_first_pass"]))
+    abl = [usv_ablation.run(usv, name, tmp_path / "demos", tmp_path / f"{name}.json")
+           for name in ("gail_demo_gap", "trpo_no_absorbing")]
+    assert abl[0]["own_demonstrations"] is True and abl[1]["own_demonstrations"] is False
+    assert all(len(r["success_first_pass"]) == 15 and len(r["extended"]["success"]) == 20 for a in abl for r in a["runs"])
     rows = usv_report.run(json.loads((tmp_path / "evaluation.json").read_text()), usv["report"], tmp_path / "rep",
-                          usv)
+                          usv, abl)
+    ablations = (tmp_path / "rep" / "ablations.md").read_text()
+    assert "| gail_demo_gap | IL | categorical_radar |" in ablations and "| trpo_no_absorbing | RL |" in ablations
     assert len(rows) == 8
     assert {r["verdict"] for r in rows} <= {"reproduced", "not reproduced", "inconclusive"}
     assert all(r["n"] == 15 and 0 <= r["ci_low"] <= r["success"] <= r["ci_high"] <= 100 for r in rows)
     metrics = json.loads((tmp_path / "rep" / "metrics.json").read_text())
-    assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is False
+    assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is True
     assert metrics["gaussian_radar_IL"]["paper"] == 53.3
     table = (tmp_path / "rep" / "table.md").read_text()
-    assert "unnormalised" in table and table.count("| gaussian_radar |") == 2
+    assert "normalised, G = exp" in table and table.count("| gaussian_radar |") == 2
     assert "Fisher" in table and "scripted helmsman" in table and "5 runs" in table
     assert (tmp_path / "rep" / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 9
@@ -102,3 +108,18 @@ def test_bad_inputs_fail_before_training(tmp_path):
              ends=np.array([1]), obs_kind="positional", radar_size=16)
     with pytest.raises(DemonstrationError, match=r"demos_positional\.npz.*obs shape \(4, 6\) != \(T=5, D=6\)"):
         usv_train.run("gaussian_positional", "gail", 0, usv, broken)
+
+
+def test_an_ablation_changes_only_what_it_names_and_refuses_misspellings():
+    usv = smoke()
+    method, cfg = usv_ablation.variant_config(usv, "gail_outcome_absorbing")
+    assert method == "gail" and cfg["gail"]["absorbing"] == "outcome"
+    assert {k: v for k, v in cfg.items() if k != "gail"} == {k: v for k, v in usv.items() if k not in ("gail", "ablations")}
+    assert cfg["gail"]["d_lr"] == usv["gail"]["d_lr"]
+    with pytest.raises(SetupError, match="usv.gail.absorbng: unknown key"):
+        usv_ablation.merged(usv, {"gail": {"absorbng": "none"}})
+    with pytest.raises(SetupError, match="no variant 'nope'"):
+        usv_ablation.variant_config(usv, "nope")
+    bad = dict(usv, ablations=dict(usv["ablations"], variants={"x": {"method": "ppo", "set": {}}}))
+    with pytest.raises(SetupError, match="method: 'ppo'; valid: gail, trpo"):
+        usv_ablation.variant_config(bad, "x")
