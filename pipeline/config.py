@@ -4,6 +4,11 @@
     python -m pipeline.config profile=smoke     # ... with Hydra overrides
     python -m pipeline.config --check           # exit 1 if params.yaml differs from conf/
 
+Before it writes anything, the composed configuration is checked with the validators the stages
+use (:func:`check_params`): a misspelt or unknown key, an unknown algorithm, a budget that is not
+a positive number, a bad report or USV option is refused in one line naming the key, and
+``params.yaml`` keeps its previous content.
+
 ``dvc exp run -S key=value`` does the same composition through DVC's Hydra integration
 (``.dvc/config``: ``hydra.enabled``), so both paths give the same params.yaml content.
 """
@@ -42,12 +47,141 @@ def dump(params: dict[str, Any]) -> str:
     return HEADER + yaml.safe_dump(params, sort_keys=False, default_flow_style=False, width=100)
 
 
-def write_params(path: Path, overrides: Sequence[str] = ()) -> dict[str, Any]:
+def write_params(path: Path, overrides: Sequence[str] = (), *, check: bool = False) -> dict[str, Any]:
     from pipeline.io import write_text
 
     params = compose(overrides)
+    if check:
+        check_params(params)
     write_text(path, dump(params))
     return params
+
+
+# Mappings whose keys are the user's to choose (a new schedule, a new ablation variant, encoder
+# options); every other key must exist in the default composition.
+OPEN_MAPPINGS = ("schedules", "usv.ablations.variants", "encoder.options", "scenes")
+
+
+def _unknown_keys(params: Any, reference: Any, where: str = "") -> list[str]:
+    if where.strip(".") in OPEN_MAPPINGS or not isinstance(params, dict) or not isinstance(reference, dict):
+        return []
+    out = []
+    for k, v in params.items():
+        at = f"{where}{k}"
+        if k not in reference:
+            out.append(at)
+        else:
+            out += _unknown_keys(v, reference[k], at + ".")
+    return out
+
+
+def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
+    """Values whose type differs from the default's: a number must stay a finite number, a flag a
+    flag, text text (``null`` defaults accept anything)."""
+    import math
+
+    if where.strip(".") in OPEN_MAPPINGS:
+        return []
+    if isinstance(reference, dict) and isinstance(params, dict):
+        return [e for k in params if k in reference for e in _type_errors(params[k], reference[k], f"{where}{k}.")]
+    key = where.rstrip(".")
+    if reference is None or params is None and reference is None:
+        return []
+    if isinstance(reference, bool):
+        ok = isinstance(params, bool)
+        want = "true or false"
+    elif isinstance(reference, (int, float)):
+        ok = isinstance(params, (int, float)) and not isinstance(params, bool) and math.isfinite(params)
+        want = "a finite number"
+    elif isinstance(reference, str):
+        ok = isinstance(params, str)
+        want = "text"
+    elif isinstance(reference, list):
+        ok = isinstance(params, list)
+        want = "a list"
+    else:
+        return []
+    return [] if ok else [f"{key}: {params!r}; expected {want} (the default is {reference!r})"]
+
+
+def check_overrides(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
+    """A group option that does not exist is refused (Hydra ignores a missing ``optional`` one,
+    so ``profile=smok`` would silently give the full defaults)."""
+    from pipeline.params import ConfigError
+
+    for o in overrides:
+        key, sep, value = o.lstrip("+~").partition("=")
+        group = conf_dir / key
+        if sep and group.is_dir() and value not in ("", "null"):
+            options = sorted(p.stem for p in group.glob("*.yaml"))
+            if value not in options:
+                raise ConfigError(f"{key}={value}: no option conf/{key}/{value}.yaml; valid: {', '.join(options)}")
+
+
+def _hydra_message(e: Exception) -> str:
+    """Hydra's error as one line that names the key and what to do."""
+    import re
+
+    text = str(e).strip()
+    m = re.search(r"Could not override '([^']+)'", text)
+    if m:
+        key = m.group(1)
+        parent = key.rsplit(".", 1)[0] if "." in key else ""
+        node: Any = compose()
+        for part in parent.split(".") if parent else []:
+            node = node.get(part, {}) if isinstance(node, dict) else {}
+        valid = ", ".join(sorted(node)) if isinstance(node, dict) else ""
+        return (f"{key}: no such key in conf/" + (f" (keys under {parent or 'the top level'}: {valid})" if valid else "")
+                + f"; to add a new key use +{key}=...")
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+def check_params(params: dict[str, Any]) -> None:
+    """Refuse a configuration the stages would refuse later (after DVC deleted their outputs),
+    with the stages' own validators; raises :class:`pipeline.params.ConfigError` (one line)."""
+    from pipeline.nav.schedule import parse_schedule, train_config
+    from pipeline.params import ConfigError
+
+    defaults = compose([f"{k}={v}" for k, v in _group_choices(params).items()])
+    unknown = _unknown_keys(params, defaults)
+    if unknown:
+        raise ConfigError(f"unknown key(s) {', '.join(unknown[:5])}: not in conf/ (a misspelling, or an option "
+                          "that does not exist)")
+    bad = _type_errors(params, defaults)
+    if bad:
+        raise ConfigError(bad[0])
+    try:
+        train = train_config(params.get("train"))
+        for name in params["train"]["schedule_names"]:
+            if name not in params.get("schedules", {}):
+                raise ConfigError(f"train.schedule_names: '{name}' has no schedules.{name}; valid: "
+                                  f"{', '.join(sorted(params.get('schedules', {})))}")
+            parse_schedule(name, params["schedules"][name], frames_per_unit=train.frames_per_unit,
+                           all_scenes=params["scenes"]["names"], samples_per_unit=train.samples_per_unit)
+        for key, valid in (("interval", ("t", "bootstrap")), ("failures", ("cap", "successes"))):
+            value = params.get("report", {}).get(key)
+            if value not in valid:
+                raise ConfigError(f"report.{key}: {value!r}; valid: {', '.join(valid)}")
+        if "usv" in params:
+            from pipeline import usv as usvlib
+
+            u = params["usv"]
+            for kind in ("radar", "positional"):
+                usvlib.env_config(u, kind)
+            usvlib.reward_config(u), usvlib.expert_config(u), usvlib.trpo_config(u), usvlib.gail_config(u)
+            usvlib.demo_gap_config(u)
+            for setup in u.get("setups", []):
+                usvlib.parse_setup(setup)
+    except (TypeError, ValueError, OverflowError) as e:
+        if isinstance(e, ConfigError):
+            raise
+        raise ConfigError(str(e).splitlines()[0]) from e
+
+
+def _group_choices(params: dict[str, Any]) -> dict[str, str]:
+    """The config-group options that shape the key set (the scene source)."""
+    source = params.get("scenes", {}).get("source")
+    return {"scenes": source} if source else {}
 
 
 def is_stale(path: Path, overrides: Sequence[str] = ()) -> bool:
@@ -70,7 +204,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(f"{args.out} is up to date with conf/")
         return 0
-    write_params(args.out, args.overrides)
+    from pipeline.params import ConfigError
+
+    try:
+        check_overrides(args.overrides)
+        write_params(args.out, args.overrides, check=True)
+    except ConfigError as e:
+        print(f"error: {e}; {args.out} left as it was", file=sys.stderr)
+        return 2
+    except Exception as e:  # Hydra's override and composition errors: one line, not two tracebacks
+        if type(e).__module__.split(".")[0] not in ("hydra", "omegaconf"):
+            raise
+        print(f"error: {_hydra_message(e)}; {args.out} left as it was", file=sys.stderr)
+        return 2
     print(f"wrote {args.out}")
     return 0
 

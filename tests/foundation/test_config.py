@@ -73,3 +73,34 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     compose_and_dump(out, str(ROOT / dvc_cfg["hydra"]["config_dir"]), None, dvc_cfg["hydra"]["config_name"],
                      str(ROOT), overrides)
     assert yaml.safe_load(out.read_text()) == compose(overrides)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("train.drl.lrr=1", "train.drl.lrr: no such key in conf/ (keys under train.drl: adam_eps"),
+    ("+train.foo=1", "unknown key(s) train.foo"),
+    ("splits.num_eval_targetz=3", "splits.num_eval_targetz: no such key"),
+    ("profile=smok", "profile=smok: no option conf/profile/smok.yaml; valid: smoke"),
+    ("train.drl.lr=abc", "train.drl.lr: 'abc'; expected a finite number"),
+    ("usv.env.dt=nan", "usv.env.dt: nan; expected a finite number"),
+    ("schedules.il1.phases=[{algorithm: ppo, budget: {units: 1}}]", "unknown algorithm 'ppo'"),
+    ("schedules.il1.phases=[]", "schedules.il1.phases: expected a non-empty list"),
+    ("schedules.drl1.phases=[{algorithm: drl, budget: {units: -1}}]", "budget.units: must be a positive number"),
+    ("report.interval=percentile", "report.interval: 'percentile'; valid: t, bootstrap"),
+    ("usv.gail.absorbing=maybe", "usv.gail.absorbing: 'maybe'; valid: single, outcome, none"),
+])
+def test_bad_configuration_is_refused_in_one_line_and_params_kept(tmp_path, capsys, override, message):
+    from pipeline.config import main
+
+    out = tmp_path / "params.yaml"
+    out.write_text("previous: content\n")
+    assert main(["--out", str(out), override]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
+    assert out.read_text() == "previous: content\n"
+
+
+def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):
+    from pipeline.config import main
+
+    assert main(["--out", str(tmp_path / "a.yaml"), "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]"]) == 0
+    assert main(["--out", str(tmp_path / "b.yaml"), "profile=smoke"]) == 0
