@@ -199,7 +199,9 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
     from dvc.repo import Repo
 
     with Repo(str(repo)) as r:
-        cache_dir = Path(r.cache.local.path).resolve()
+        # the cache's root (objects under files/md5/, the run-cache under runs/), not the object
+        # directory r.cache.local.path: the run-cache must be the one the final repro reads
+        cache_dir = Path(r.cache.local_cache_dir).resolve()
     executor = make_executor(cluster, workdir / "submitit", jobs=jobs, threads=threads, timeout_min=timeout_min,
                              partition=partition, extra=extra)
     results: list[dict] = []
