@@ -48,10 +48,10 @@ def _dvc(repo: Path, *args: str) -> str:
     return proc.stdout
 
 
-def _init_smoke_repo(repo: Path) -> Path:
+def _init_smoke_repo(repo: Path, overrides: tuple[str, ...] = ()) -> Path:
     """A git repository holding the project with smoke params, committed (dvclive needs a commit)."""
     _copy_repo(repo)
-    write_params(repo / "params.yaml", ["profile=smoke"])
+    write_params(repo / "params.yaml", ["profile=smoke", *overrides])
     git = ["git", "-c", "user.name=smoke", "-c", "user.email=smoke@localhost"]
     subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
     subprocess.run([*git, "add", "-A"], cwd=repo, check=True, capture_output=True)
@@ -224,7 +224,11 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(tmp_pa
     # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
     # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every train
     # stage from the run-cache and leaves nothing stale
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"))
+    # a smaller graph than the smoke profile's (two schedules, one USV setup): the fan-out's cost
+    # is per stage, and the test is about the mechanism
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), (
+        "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1", "usv.setups=[gaussian_positional]",
+        "usv.ablations.setups=[gaussian_positional]"))
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
                            "--workdir", str(tmp_path_factory.mktemp("fanout_work"))],
                           cwd=repo, env=_env(), capture_output=True, text=True)
@@ -233,7 +237,7 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(tmp_pa
     assert "waves" in log and "wave 0:" in log
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
     assert "train@" not in final, final  # no train stage ran in the main workspace
-    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 6, final  # >= the 6 train stages
+    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # >= the 2 train stages
     status = _dvc(repo, "status")
     assert "changed" not in status, status
     assert json.loads((repo / "reports/metrics.json").read_text())["claims_total"] == 6
