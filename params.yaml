@@ -281,7 +281,9 @@ generalisation:
   seed: 0
   targets_per_category: 5
   starts_per_target: 20
-  max_steps: 1000
+  max_steps: 10000
+  short_caps:
+  - 1000
   traces_per_scene: 2
 report:
   interval: t

@@ -36,13 +36,14 @@ evaluation:
   max_steps: 10000           # a trial that has not reached the target by then is a failure (the study)
 
 generalisation:
-  # The re-implementation study's tests of a DRL model: trained targets, targets 1 and 2 steps
-  # from a trained target, other scenes (the head of one scene over another scene's targets).
+  # The re-implementation study's tests of a DRL model: trained targets, targets 1 and 2 moves
+  # (0.5 m, 1 m) from a trained target, other scenes (the head of one scene over another's targets).
   schedule: drl2
   seed: 0
   targets_per_category: 5
   starts_per_target: 20      # the study averages 20 episodes
-  max_steps: 1000            # the study's cap for these tests
+  max_steps: 10000           # episodes run this long (that study's logs show 10,002-step episodes)
+  short_caps: [1000]         # and are also scored at its stated cap of 1,000
   traces_per_scene: 2        # trajectories drawn on the top-down map
 
 report:

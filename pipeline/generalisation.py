@@ -1,12 +1,21 @@
 """The re-implementation study's evaluations of a DRL model: trained targets, targets 1 and 2
-steps from a trained target, and other scenes, with per-episode logs.
+moves from a trained target, and other scenes, with per-episode logs.
 
 Per episode: length, return (+10 on the step that reaches the target, -0.01 for every other
 step, as in training without clipping), initial and final shortest distance to the target.
-A nearby target at distance k is a state whose shortest distance to the nearest trained target
-is exactly k steps and that is neither a trained nor an evaluation target. "Other scenes" runs
-the head of the scene the agent was trained on over another scene's targets and views, as the
-study's cross-scene test does.
+
+* A nearby target at k moves is what that study calls a target 0.5 m (k = 1) or 1 m (k = 2)
+  away: a state k grid steps of 0.5 m from a trained target in a straight line, facing the same
+  way, neither a trained nor an evaluation target. (Counting shortest-path actions instead, as an
+  earlier version did, makes a pure rotation of a trained target "1 step away".)
+* "Other scenes" runs the head of the scene the agent was trained on over another scene's targets
+  and views, as the study's cross-scene test does. It is a mismatched head on a scene the network
+  was also trained on, not a scene it never saw.
+* Caps: episodes run to ``max_steps`` (the study's logs show 10,002-step episodes) and are also
+  scored under each shorter cap of ``short_caps`` (the study's stated 1,000): an episode that
+  reached its target within the shorter cap is a success there, any other counts at that cap.
+  Truncating the same episodes is exact, since the first steps of a longer episode are the
+  shorter one.
 """
 
 from __future__ import annotations
@@ -24,6 +33,8 @@ from pipeline.scenes.contract import Scene
 from pipeline.splits import Split
 
 GOAL_REWARD, STEP_REWARD = 10.0, -0.01
+GRID_STEP = 0.5  # m, one forward move on the scene grid (the contract's 0.5 m grid)
+CATEGORIES = ("trained", "near_1", "near_2", "other_scene")
 
 
 def episode_return(steps: np.ndarray, success: np.ndarray) -> np.ndarray:
@@ -32,12 +43,27 @@ def episode_return(steps: np.ndarray, success: np.ndarray) -> np.ndarray:
     return np.where(success, GOAL_REWARD + STEP_REWARD * (steps - 1), STEP_REWARD * steps)
 
 
-def nearby_targets(graph: np.ndarray, trained: Sequence[int], exclude: Sequence[int], k: int) -> np.ndarray:
-    """States whose distance to the nearest trained target is exactly ``k`` (not in ``exclude``)."""
-    d = distances_to(graph, trained)  # (T, N): from each state to trained target t
-    d = np.where(d < 0, np.iinfo(np.int32).max, d).min(axis=0)
-    cand = np.flatnonzero(d == k)
-    return np.setdiff1d(cand, np.asarray(list(trained) + list(exclude), dtype=np.int64))
+def nearby_by_moves(location: np.ndarray, rotation: np.ndarray, trained: Sequence[int], exclude: Sequence[int],
+                    k: int, step: float = GRID_STEP) -> np.ndarray:
+    """States ``k`` moves (``k * step`` metres in a straight line) from a trained target, with the
+    same rotation as it; trained targets and ``exclude`` left out."""
+    loc = np.asarray(location, dtype=np.float64)
+    rot = np.asarray(rotation)
+    hits: set[int] = set()
+    for t in trained:
+        d = np.linalg.norm(loc - loc[int(t)], axis=1)
+        hits.update(np.flatnonzero((np.abs(d - k * step) < 1e-3 * step) & (rot == rot[int(t)])).tolist())
+    return np.setdiff1d(np.asarray(sorted(hits), dtype=np.int64), np.asarray(list(trained) + list(exclude), dtype=np.int64))
+
+
+def with_caps(records: pd.DataFrame, caps: Sequence[int]) -> pd.DataFrame:
+    """``success_<cap>`` and ``length_<cap>`` for each shorter cap, from episodes run to a longer one."""
+    out = records.copy()
+    for cap in caps:
+        ok = out["success"].astype(bool) & (out["length"] <= cap)
+        out[f"success_{cap}"] = ok
+        out[f"length_{cap}"] = np.where(ok, out["length"], cap)
+    return out
 
 
 def _starts(dist_to_target: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -67,8 +93,10 @@ def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_st
 
 
 def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Scene, Split]], *, targets_per_category: int,
-                           starts_per_target: int, max_steps: int, seed: int) -> pd.DataFrame:
-    """Per-episode logs for every category over every scene the model has a head for."""
+                           starts_per_target: int, max_steps: int, seed: int,
+                           short_caps: Sequence[int] = ()) -> pd.DataFrame:
+    """Per-episode logs for every category over every scene the model has a head for, scored at
+    ``max_steps`` and at each of ``short_caps``."""
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     frames = []
@@ -79,7 +107,7 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
         frames.append(_episodes(model, head, scene, pick(trained), starts_per_target, max_steps, rng, gen,
                                 "trained", scene.name))
         for k in (1, 2):
-            near = nearby_targets(scene.graph, trained, split.eval_targets, k)
+            near = nearby_by_moves(scene.location, scene.rotation, trained, split.eval_targets, k)
             frames.append(_episodes(model, head, scene, pick(near), starts_per_target, max_steps, rng, gen,
                                     f"near_{k}", scene.name))
     # Other scenes: the head of each scene over the next scene's targets (a cyclic pairing).
@@ -91,14 +119,22 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
                                  replace=False)
             frames.append(_episodes(model, head, scene, targets, starts_per_target, max_steps, rng, gen,
                                     "other_scene", src))
-    return pd.concat([f for f in frames if len(f)], ignore_index=True)
+    bad = [c for c in short_caps if not 0 < int(c) < max_steps]
+    if bad:
+        raise ValueError(f"generalisation.short_caps: {bad} must lie between 0 and max_steps ({max_steps})")
+    return with_caps(pd.concat([f for f in frames if len(f)], ignore_index=True), [int(c) for c in short_caps])
 
 
 def generalisation_table(records: pd.DataFrame) -> pd.DataFrame:
-    """Per category: episodes, success rate, mean length and return, mean initial and final distance."""
-    order = ["trained", "near_1", "near_2", "other_scene"]
+    """Per category: episodes, success rate, mean length and return, mean initial and final
+    distance; success rate and mean length under each shorter cap the records carry."""
+    caps = sorted(int(c.split("_")[1]) for c in records.columns if c.startswith("success_") and c[8:].isdigit())
+    extra = {}
+    for cap in caps:
+        extra[f"success_rate_{cap}"] = (f"success_{cap}", "mean")
+        extra[f"avg_length_{cap}"] = (f"length_{cap}", "mean")
     g = records.groupby("category").agg(
-        episodes=("length", "size"), success_rate=("success", "mean"), avg_length=("length", "mean"),
+        episodes=("length", "size"), success_rate=("success", "mean"), avg_length=("length", "mean"), **extra,
         avg_return=("return", "mean"), initial_distance=("initial_distance", "mean"),
         final_distance=("final_distance", "mean"))
-    return g.reindex([o for o in order if o in g.index])
+    return g.reindex([o for o in CATEGORIES if o in g.index])

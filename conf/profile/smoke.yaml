@@ -15,6 +15,7 @@ generalisation:
   targets_per_category: 2
   starts_per_target: 3
   max_steps: 200
+  short_caps: [100]
   traces_per_scene: 1
 
 evaluation:

@@ -63,7 +63,8 @@ def run(model_path: Path, scenes, cfg, out_dir: Path) -> dict:
     t0 = time.perf_counter()
     records = generalisation_records(model, scenes, targets_per_category=int(cfg["targets_per_category"]),
                                      starts_per_target=int(cfg["starts_per_target"]),
-                                     max_steps=int(cfg["max_steps"]), seed=seed)
+                                     max_steps=int(cfg["max_steps"]), seed=seed,
+                                     short_caps=[int(c) for c in cfg.get("short_caps", [])])
     tr = traces(model, scenes, int(cfg["traces_per_scene"]), int(cfg["max_steps"]), seed)
     wall = time.perf_counter() - t0
     with atomic_path(out_dir, directory=True) as tmp:

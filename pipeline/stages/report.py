@@ -305,7 +305,10 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
                   "correlation of distance and ratio.", "", nov_md, "![novelty](novelty.png)", ""]
     if has_gen:
         lines += ["## Re-implementation study: generalisation of the DRL model", "",
-                  f"Model: `{get(params, 'generalisation.schedule')}`; cap {get(params, 'generalisation.max_steps')} steps.",
+                  f"Model: `{get(params, 'generalisation.schedule')}`; episodes run to {get(params, 'generalisation.max_steps')} "
+                  f"steps, also scored at {', '.join(map(str, get(params, 'generalisation').get('short_caps', [])))} "
+                  "(`*_<cap>` columns); near targets are 1 and 2 moves (0.5 m, 1 m) from a trained target, same heading; "
+                  "`other_scene` is another scene's head on a trained scene.",
                   "", gen_md, "![generalisation](generalisation.png)", ""]
         if has_traces:
             lines += ["![trajectories](trajectories.png)", ""]

@@ -1,0 +1,57 @@
+"""The re-implementation study's generalisation tests, by hand."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pipeline.generalisation import generalisation_table, nearby_by_moves, with_caps
+
+
+def test_near_targets_are_moves_in_a_straight_line_with_the_same_heading():
+    # a 5 x 1 corridor of cells 0.5 m apart, two headings per cell: state = 2 * cell + heading
+    loc = np.array([[0.5 * c, 0.0] for c in range(5) for _ in range(2)])
+    rot = np.array([h * 90 for _ in range(5) for h in range(2)])
+    trained = [4]  # cell 2, heading 0
+    assert nearby_by_moves(loc, rot, trained, [], 1).tolist() == [2, 6]  # cells 1 and 3, heading 0
+    assert nearby_by_moves(loc, rot, trained, [], 2).tolist() == [0, 8]  # cells 0 and 4
+    # a rotation of the trained target is not "near" (it was, counted in shortest-path actions)
+    assert 5 not in nearby_by_moves(loc, rot, trained, [], 1)
+    assert nearby_by_moves(loc, rot, trained, [6], 1).tolist() == [2]  # evaluation targets excluded
+
+
+def test_a_shorter_cap_truncates_the_same_episodes():
+    rec = pd.DataFrame({"category": ["near_1"] * 3, "length": [50, 1500, 10000], "success": [True, True, False],
+                        "return": [0.0, 0.0, 0.0], "initial_distance": [3, 3, 3], "final_distance": [0, 0, 2]})
+    out = with_caps(rec, [1000])
+    assert out["success_1000"].tolist() == [True, False, False]
+    assert out["length_1000"].tolist() == [50, 1000, 1000]
+    t = generalisation_table(out)
+    assert t.loc["near_1", "success_rate"] == pytest.approx(2 / 3)
+    assert t.loc["near_1", "success_rate_1000"] == pytest.approx(1 / 3)
+    assert t.loc["near_1", "avg_length_1000"] == pytest.approx((50 + 1000 + 1000) / 3)
+
+
+def test_generalisation_records_on_tiny_scenes_carry_every_category_and_both_caps():
+    import torch
+
+    from pipeline.generalisation import generalisation_records
+    from pipeline.nav.model import SiameseActorCritic
+    from pipeline.splits import make_split
+    from tests.nav.conftest import grid_scene
+
+    a, b = grid_scene(4, 4, name="a", seed=1), grid_scene(4, 4, name="b", seed=2)
+    scenes = [(s, make_split(s.graph, scene=s.name, seed=3, num_eval_targets=2, num_starts=3, num_train_targets=3))
+              for s in (a, b)]
+    model = SiameseActorCritic(16, ["a", "b"], 16, generator=torch.Generator().manual_seed(0))
+    rec = generalisation_records(model, scenes, targets_per_category=2, starts_per_target=2, max_steps=60, seed=0,
+                                 short_caps=[10])
+    assert set(rec.category) == {"trained", "near_1", "near_2", "other_scene"}
+    assert (rec.length <= 60).all() and (rec.length_10 <= 10).all()
+    assert (rec.success_10 <= rec.success).all()  # a success within 10 steps is one within 60
+    for _, r in rec[rec.category.str.startswith("near")].iterrows():  # near targets keep a trained heading
+        scene = a if r.scene == "a" else b
+        split = [sp for s, sp in scenes if s.name == r.scene][0]
+        assert scene.rotation[r.target] in {scene.rotation[t] for t in split.train_targets}
+    with pytest.raises(ValueError, match="short_caps"):
+        generalisation_records(model, scenes, targets_per_category=1, starts_per_target=1, max_steps=60, seed=0,
+                               short_caps=[60])
