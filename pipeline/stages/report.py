@@ -39,9 +39,32 @@ def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int])
         for seed in (seeds if sched not in rp.REFERENCES else [0]):
             path = eval_dir / sched / f"seed{seed}" / "episodes.csv"
             if not path.exists():
-                raise FileNotFoundError(f"{path}: missing; run `dvc repro evaluate@{sched}-{seed}`")
-            frames.append(pd.read_csv(path))
+                stage = f"evaluate_reference@{sched}" if sched in rp.REFERENCES else f"evaluate@{sched}-{seed}"
+                raise ConfigError(f"{path}: missing; run `dvc repro {stage}`")
+            frames.append(read_episodes(path))
     return pd.concat(frames, ignore_index=True)
+
+
+def read_episodes(path: Path) -> pd.DataFrame:
+    """One evaluation stage's ``episodes.csv``, refused in one line (file, column, row) when it is
+    unreadable, lacks a column, or holds a non-number or a negative step count."""
+    from pipeline.metrics import RECORD_COLUMNS
+
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: not a readable CSV ({str(e).strip().splitlines()[0]}); "
+                          "rerun its evaluate stage") from e
+    missing = [c for c in RECORD_COLUMNS if c not in df.columns]
+    if missing:
+        raise ConfigError(f"{path}: lacks column(s) {', '.join(missing)}; expected {', '.join(RECORD_COLUMNS)}")
+    for col in ("steps", "shortest", "start", "target", "seed"):
+        values = pd.to_numeric(df[col], errors="coerce")
+        bad = np.flatnonzero(values.isna().to_numpy() | (values < 0).to_numpy())
+        if bad.size:
+            raise ConfigError(f"{path}: column {col}, row {int(bad[0]) + 2}: {df[col].iloc[bad[0]]!r} is not a "
+                              "whole number >= 0")
+    return df
 
 
 def read_summaries(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:

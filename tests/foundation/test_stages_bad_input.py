@@ -75,3 +75,21 @@ def test_reference_policies(tmp_path):
     assert (rand.final_distance[rand.success] == 0).all()
     again = evaluate.run("random", 0, [(scene, split)], model_path=None, max_steps=10_000, eval_seed=0)
     assert np.array_equal(rand.steps, again.steps)  # seeded
+
+
+@pytest.mark.parametrize("content, message", [
+    ("", "not a readable CSV"),
+    ("schedule,seed,scene\nx,0,a\n", "lacks column(s) target, start, steps, success, shortest"),
+    ("schedule,seed,scene,target,start,steps,success,shortest\nx,0,a,1,2,3,True,1\nx,0,a,1,2,abc,True,1\n",
+     "column steps, row 3: 'abc' is not a whole number >= 0"),
+    ("schedule,seed,scene,target,start,steps,success,shortest\nx,0,a,1,2,-4,True,1\n", "column steps, row 2"),
+])
+def test_a_malformed_episodes_csv_is_one_line_naming_file_column_and_row(tmp_path, content, message):
+    from pipeline.params import ConfigError
+    from pipeline.stages.report import read_episodes
+
+    path = tmp_path / "episodes.csv"
+    path.write_text(content)
+    with pytest.raises(ConfigError) as e:
+        read_episodes(path)
+    assert message in str(e.value) and str(path) in str(e.value) and "\n" not in str(e.value)
