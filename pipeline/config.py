@@ -85,7 +85,7 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
     if isinstance(reference, dict) and isinstance(params, dict):
         return [e for k in params if k in reference for e in _type_errors(params[k], reference[k], f"{where}{k}.")]
     key = where.rstrip(".")
-    if reference is None or params is None and reference is None:
+    if reference is None:  # a null default accepts anything
         return []
     if isinstance(reference, bool):
         ok = isinstance(params, bool)
@@ -172,9 +172,9 @@ def check_params(params: dict[str, Any]) -> None:
             usvlib.demo_gap_config(u)
             for setup in u.get("setups", []):
                 usvlib.parse_setup(setup)
-    except (TypeError, ValueError, OverflowError) as e:
-        if isinstance(e, ConfigError):
-            raise
+    except ConfigError:
+        raise
+    except (TypeError, ValueError, OverflowError) as e:  # a dataclass's own check: one line, as ConfigError
         raise ConfigError(str(e).splitlines()[0]) from e
 
 
