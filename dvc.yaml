@@ -7,17 +7,17 @@ stages:
       cmd: python -m pipeline.stages.scenes --scene ${item}
       deps:
         - pipeline/stages/scenes.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
         - pipeline/scenes/contract.py
-        - pipeline/scenes/sources.py
-        - pipeline/scenes/grid.py
-        - pipeline/scenes/miniworld_source.py
         - pipeline/scenes/encoders.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
-        - pipeline/scenes/__init__.py
-        - pipeline/seeding.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/graph.py
+        - pipeline/scenes/sources/grid.py
+        - pipeline/scenes/sources/miniworld.py
+        - pipeline/scenes/sources/registry.py
         - data/${scenes.source}
       params:
         - scenes.source
@@ -32,13 +32,14 @@ stages:
       cmd: python -m pipeline.stages.splits --scene ${item}
       deps:
         - pipeline/stages/splits.py
-        - pipeline/splits.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/splits.py
         - pipeline/scenes/contract.py
-        - pipeline/seeding.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/graph.py
         - data/scenes/${item}.h5
       params:
         - splits
@@ -51,12 +52,13 @@ stages:
       cmd: python -m pipeline.stages.experts --scene ${item}
       deps:
         - pipeline/stages/experts.py
-        - pipeline/experts.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
         - pipeline/scenes/contract.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/experts.py
+        - pipeline/scenes/graph.py
         - data/scenes/${item}.h5
         - data/splits/${item}.json
       params:
@@ -71,13 +73,14 @@ stages:
       cmd: python -m pipeline.stages.scene_look --scene ${item}
       deps:
         - pipeline/stages/scene_look.py
-        - pipeline/scenes/look.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
         - pipeline/scenes/contract.py
-        - pipeline/scenes/miniworld_source.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/graph.py
+        - pipeline/scenes/look.py
+        - pipeline/scenes/sources/miniworld.py
         - data/scenes/${item}.h5
       outs:
         - reports/scenes/${item}
@@ -88,13 +91,14 @@ stages:
       cmd: python -m pipeline.stages.datasets --scene ${item}
       deps:
         - pipeline/stages/datasets.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
         - pipeline/nav/datasets.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
         - pipeline/scenes/contract.py
-        - pipeline/seeding.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/graph.py
         - data/scenes/${item}.h5
         - data/experts/${item}.h5
         - data/splits/${item}.json
@@ -111,23 +115,26 @@ stages:
     cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed}
     deps:
       - pipeline/stages/train.py
-      - pipeline/nav/env.py
-      - pipeline/nav/model.py
-      - pipeline/nav/a2c.py
-      - pipeline/nav/bc.py
-      - pipeline/nav/datasets.py
-      - pipeline/nav/schedule.py
-      - pipeline/nav/train.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/params.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/registry.py
       - pipeline/nav/curves.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
       - pipeline/nav/quality.py
-      - pipeline/evaluation.py
-      - pipeline/stages/experts.py
-      - pipeline/experts.py
-      - pipeline/graph.py
-      - pipeline/io.py
-      - pipeline/params.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/splits.py
+      - pipeline/nav/train.py
       - pipeline/scenes/contract.py
-      - pipeline/stages/common.py
+      - pipeline/scenes/experts.py
+      - pipeline/scenes/graph.py
       - data/scenes
       - data/splits
       - data/experts
@@ -143,6 +150,7 @@ stages:
       - train.env
       - train.drl
       - train.bc
+      - train.dagger
       - train.log_every_updates
     outs:
       - models/${item.schedule}/seed${item.seed}/model.pt
@@ -169,22 +177,25 @@ stages:
     cmd: python -m pipeline.stages.evaluate --schedule ${item.schedule} --seed ${item.seed}
     deps:
       - pipeline/stages/evaluate.py
-      - pipeline/evaluation.py
-      - pipeline/nav/model.py
-      - pipeline/graph.py
-      - pipeline/io.py
-      - pipeline/nav/a2c.py
-      - pipeline/nav/bc.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/params.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/registry.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
+      - pipeline/nav/splits.py
       - pipeline/nav/train.py
-      - pipeline/params.py
       - pipeline/scenes/contract.py
-      - pipeline/seeding.py
-      - pipeline/splits.py
-      - pipeline/stages/common.py
+      - pipeline/scenes/graph.py
       - models/${item.schedule}/seed${item.seed}/model.pt
       - data/scenes
       - data/splits
@@ -200,22 +211,25 @@ stages:
       cmd: python -m pipeline.stages.evaluate --schedule ${item} --seed 0
       deps:
         - pipeline/stages/evaluate.py
-        - pipeline/evaluation.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/nav/a2c.py
-        - pipeline/nav/bc.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/algorithms/a2c.py
+        - pipeline/nav/algorithms/bc.py
+        - pipeline/nav/algorithms/dagger.py
+        - pipeline/nav/algorithms/registry.py
         - pipeline/nav/datasets.py
         - pipeline/nav/env.py
+        - pipeline/nav/evaluation.py
         - pipeline/nav/model.py
         - pipeline/nav/quality.py
         - pipeline/nav/schedule.py
+        - pipeline/nav/splits.py
         - pipeline/nav/train.py
-        - pipeline/params.py
         - pipeline/scenes/contract.py
-        - pipeline/seeding.py
-        - pipeline/splits.py
-        - pipeline/stages/common.py
+        - pipeline/scenes/graph.py
         - data/scenes
         - data/splits
       params:
@@ -230,24 +244,26 @@ stages:
       cmd: python -m pipeline.stages.generalise --seed ${item}
       deps:
         - pipeline/stages/generalise.py
-        - pipeline/generalisation.py
-        - pipeline/evaluation.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/nav/a2c.py
-        - pipeline/nav/bc.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/algorithms/a2c.py
+        - pipeline/nav/algorithms/bc.py
+        - pipeline/nav/algorithms/dagger.py
+        - pipeline/nav/algorithms/registry.py
         - pipeline/nav/datasets.py
         - pipeline/nav/env.py
+        - pipeline/nav/evaluation.py
+        - pipeline/nav/generalisation.py
         - pipeline/nav/model.py
         - pipeline/nav/quality.py
         - pipeline/nav/schedule.py
+        - pipeline/nav/splits.py
         - pipeline/nav/train.py
-        - pipeline/params.py
         - pipeline/scenes/contract.py
-        - pipeline/seeding.py
-        - pipeline/splits.py
-        - pipeline/stages/common.py
-        - pipeline/stages/evaluate.py
+        - pipeline/scenes/graph.py
         - models/${generalisation.schedule}/seed${item}/model.pt
         - data/scenes
         - data/splits
@@ -261,18 +277,27 @@ stages:
     cmd: python -m pipeline.stages.report
     deps:
       - pipeline/stages/report.py
-      - pipeline/report.py
-      - pipeline/metrics.py
-      - pipeline/generalisation.py
-      - pipeline/__init__.py
-      - pipeline/evaluation.py
-      - pipeline/graph.py
-      - pipeline/io.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/params.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/figures.py
+      - pipeline/nav/generalisation.py
+      - pipeline/nav/metrics.py
       - pipeline/nav/model.py
-      - pipeline/params.py
+      - pipeline/nav/records.py
+      - pipeline/nav/report.py
+      - pipeline/nav/splits.py
       - pipeline/scenes/contract.py
-      - pipeline/splits.py
-      - pipeline/stages/common.py
+      - pipeline/scenes/graph.py
       - evaluations
       - models    # phases.json and quality.json of every train stage (the training section and curves)
       - data/scenes
@@ -330,16 +355,23 @@ stages:
     cmd: python -m pipeline.stages.usv_demos
     deps:
       - pipeline/stages/usv_demos.py
-      - pipeline/usv/__init__.py
-      - pipeline/usv/env.py
-      - pipeline/usv/expert.py
       - pipeline/__init__.py
-      - pipeline/io.py
-      - pipeline/params.py
-      - pipeline/usv/fisher.py
-      - pipeline/usv/gail.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/algorithms/bc.py
+      - pipeline/usv/algorithms/fisher.py
+      - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/registry.py
+      - pipeline/usv/algorithms/trpo.py
+      - pipeline/usv/env.py
+      - pipeline/usv/evaluate.py
+      - pipeline/usv/expert.py
       - pipeline/usv/policy.py
-      - pipeline/usv/trpo.py
+      - pipeline/usv/train.py
     params:
       - usv.seed
       - usv.env
@@ -357,26 +389,30 @@ stages:
       --seed ${item.seed}
     deps:
       - pipeline/stages/usv_train.py
-      - pipeline/stages/usv_demos.py
+      - pipeline/__init__.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
       - pipeline/usv/__init__.py
+      - pipeline/usv/algorithms/bc.py
+      - pipeline/usv/algorithms/fisher.py
+      - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/registry.py
+      - pipeline/usv/algorithms/trpo.py
       - pipeline/usv/env.py
+      - pipeline/usv/evaluate.py
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
-      - pipeline/usv/trpo.py
-      - pipeline/usv/gail.py
-      - pipeline/__init__.py
-      - pipeline/graph.py
-      - pipeline/io.py
-      - pipeline/params.py
-      - pipeline/scenes/contract.py
-      - pipeline/stages/common.py
-      - pipeline/usv/fisher.py
+      - pipeline/usv/train.py
       - data/usv/demos   # read by GAIL runs only; TRPO runs list it too (one matrix)
     params:
       - usv.env
       - usv.reward
       - usv.trpo
       - usv.gail
+      - usv.bc
       - usv.train
     outs:
       - models/usv/${item.setup}-${item.method}-${item.seed}
@@ -384,22 +420,23 @@ stages:
     cmd: python -m pipeline.stages.usv_evaluate
     deps:
       - pipeline/stages/usv_evaluate.py
-      - pipeline/stages/usv_train.py
+      - pipeline/__init__.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
       - pipeline/usv/__init__.py
+      - pipeline/usv/algorithms/bc.py
+      - pipeline/usv/algorithms/fisher.py
+      - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/registry.py
+      - pipeline/usv/algorithms/trpo.py
       - pipeline/usv/env.py
+      - pipeline/usv/evaluate.py
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
-      - pipeline/usv/evaluate.py
-      - pipeline/__init__.py
-      - pipeline/graph.py
-      - pipeline/io.py
-      - pipeline/params.py
-      - pipeline/scenes/contract.py
-      - pipeline/stages/common.py
-      - pipeline/stages/usv_demos.py
-      - pipeline/usv/fisher.py
-      - pipeline/usv/gail.py
-      - pipeline/usv/trpo.py
+      - pipeline/usv/train.py
       - models/usv
     params:
       - usv.setups
@@ -418,22 +455,24 @@ stages:
       cmd: python -m pipeline.stages.usv_ablation --variant ${key}
       deps:
         - pipeline/stages/usv_ablation.py
-        - pipeline/stages/usv_train.py
-        - pipeline/stages/usv_demos.py
+        - pipeline/__init__.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/layout.py
+        - pipeline/common/params.py
         - pipeline/usv/__init__.py
+        - pipeline/usv/algorithms/bc.py
+        - pipeline/usv/algorithms/fisher.py
+        - pipeline/usv/algorithms/gail.py
+        - pipeline/usv/algorithms/registry.py
+        - pipeline/usv/algorithms/trpo.py
         - pipeline/usv/env.py
+        - pipeline/usv/evaluate.py
         - pipeline/usv/expert.py
         - pipeline/usv/policy.py
-        - pipeline/usv/trpo.py
-        - pipeline/usv/gail.py
-        - pipeline/usv/fisher.py
-        - pipeline/usv/evaluate.py
-        - pipeline/__init__.py
-        - pipeline/graph.py
-        - pipeline/io.py
-        - pipeline/params.py
-        - pipeline/scenes/contract.py
-        - pipeline/stages/common.py
+        - pipeline/usv/train.py
+        - pipeline/usv/variants.py
         - data/usv/demos
       params:
         - usv.seed
@@ -443,6 +482,7 @@ stages:
         - usv.demo_gap
         - usv.trpo
         - usv.gail
+        - usv.bc
         - usv.train
         - usv.evaluate
         - usv.ablations.setups
@@ -454,24 +494,22 @@ stages:
     cmd: python -m pipeline.stages.usv_report
     deps:
       - pipeline/stages/usv_report.py
-      - pipeline/usv/report.py
-      - pipeline/usv/evaluate.py
-      - pipeline/__init__.py
-      - pipeline/graph.py
-      - pipeline/io.py
-      - pipeline/params.py
-      - pipeline/scenes/contract.py
-      - pipeline/stages/common.py
-      - pipeline/stages/usv_demos.py
-      - pipeline/stages/usv_evaluate.py
-      - pipeline/stages/usv_train.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
       - pipeline/usv/__init__.py
+      - pipeline/usv/algorithms/bc.py
+      - pipeline/usv/algorithms/fisher.py
+      - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/registry.py
+      - pipeline/usv/algorithms/trpo.py
       - pipeline/usv/env.py
+      - pipeline/usv/evaluate.py
       - pipeline/usv/expert.py
-      - pipeline/usv/fisher.py
-      - pipeline/usv/gail.py
       - pipeline/usv/policy.py
-      - pipeline/usv/trpo.py
+      - pipeline/usv/report.py
       - data/usv/evaluation.json
       - data/usv/ablations
     params:
@@ -520,13 +558,14 @@ plots:
         models/drl2/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
         models/drl1_il1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
         models/il1_drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
-  - BC batch accuracy, seed 0:
+  - BC and DAgger batch accuracy, seed 0:
       x: step
       y:
         models/il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
         models/il2/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
         models/drl1_il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
         models/il1_drl1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/dagger1/seed0/dvclive/plots/metrics/dagger/accuracy.tsv: accuracy
   - Training-target length / shortest path (monitor), seed 0, against its own step (frames or samples):
       x: step
       y:
@@ -536,6 +575,7 @@ plots:
         models/il2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
         models/drl1_il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
         models/il1_drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/dagger1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
   - Table 1 average steps:
       template: bar_horizontal
       x: mean

@@ -32,6 +32,9 @@ train:
   - il2
   - drl1_il1
   - il1_drl1
+  - dagger1
+  - dagger2
+  - il1_dagger1
   datasets_seed: 0
   frames_per_unit: 21504000
   samples_per_unit: 3000000
@@ -88,6 +91,28 @@ train:
       epsilon: 0.1
       eps_inside_sqrt: true
       init_square_avg: 1.0
+  dagger:
+    batch_size: 4096
+    lr: 0.001
+    anneal_lr: true
+    forms:
+    - current
+    - path
+    grad_clip_norm: 40.0
+    optimizer: adam
+    rmsprop:
+      decay: 0.99
+      momentum: 0.0
+      epsilon: 0.1
+      eps_inside_sqrt: true
+      init_square_avg: 1.0
+    num_envs_per_scene: 64
+    rollout_steps: 40
+    updates_per_round: 16
+    beta0: 1.0
+    beta_decay: 0.5
+    max_episode_steps: 200
+    seed_with_dataset: true
 schedules:
   drl1:
     phases:
@@ -125,6 +150,24 @@ schedules:
     - algorithm: drl
       budget:
         units: 1
+  dagger1:
+    phases:
+    - algorithm: dagger
+      budget:
+        units: 1
+  dagger2:
+    phases:
+    - algorithm: dagger
+      budget:
+        units: 2
+  il1_dagger1:
+    phases:
+    - algorithm: il
+      budget:
+        units: 1
+    - algorithm: dagger
+      budget:
+        units: 1
 usv:
   seed: 0
   seeds:
@@ -139,6 +182,7 @@ usv:
   methods:
   - gail
   - trpo
+  - bc
   env:
     dt: 1.0
     speed: 5.0
@@ -201,10 +245,15 @@ usv:
     d_batch: 256
     absorbing: single
     logit_clip: 5.0
+  bc:
+    batch_size: 256
+    lr: 0.001
+    log_every: 50
   train:
     total_steps:
       gail: 49152
       trpo: 32768
+      bc: 2000
     torch_threads: 1
   evaluate:
     n_episodes: 15

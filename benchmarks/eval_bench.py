@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pipeline.evaluation import run_episodes, run_episodes_loop
+from pipeline.nav.evaluation import run_episodes, run_episodes_loop
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.scenes.contract import read_scene
-from pipeline.scenes.grid import make_grid_scene
+from pipeline.scenes.sources.grid import make_grid_scene
 
 
 def main() -> None:

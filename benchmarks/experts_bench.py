@@ -16,10 +16,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 
-from pipeline.experts import compute_experts
-from pipeline.graph import distances_to, optimal_action_mask
 from pipeline.scenes.contract import Scene
-from pipeline.scenes.grid import grid_graph
+from pipeline.scenes.experts import compute_experts
+from pipeline.scenes.graph import distances_to, optimal_action_mask
+from pipeline.scenes.sources.grid import grid_graph
 
 
 def grid_scene_graph(states: int, obstacle_fraction: float, seed: int) -> np.ndarray:

@@ -22,7 +22,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from pipeline.scenes import miniworld_source as ms  # noqa: E402
+from pipeline.scenes.sources import miniworld as ms  # noqa: E402
 from pipeline.scenes.encoders import ResNet50, get_encoder  # noqa: E402
 
 

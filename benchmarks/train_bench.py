@@ -19,12 +19,12 @@ import time
 import numpy as np
 import torch
 
-from pipeline.graph import distances_to, optimal_action_mask, pack_mask
-from pipeline.nav.a2c import A2C, A2CConfig, ZhuRMSProp, per_worker_loss
-from pipeline.nav.bc import BC, BCConfig
+from pipeline.nav.algorithms.a2c import A2C, A2CConfig, ZhuRMSProp, per_worker_loss
+from pipeline.nav.algorithms.bc import BC, BCConfig
 from pipeline.nav.datasets import build_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask
 
 
 def grid_graph(w: int, h: int) -> np.ndarray:

@@ -19,7 +19,7 @@ import time
 import numpy as np
 import torch
 
-from pipeline.usv import trpo
+from pipeline.usv.algorithms import trpo
 from pipeline.usv.env import EnvConfig, RewardConfig, USVEnv, USVVecEnv
 from pipeline.usv.policy import Actor, Critic
 
@@ -141,7 +141,7 @@ def pendulum_expert(obs: np.ndarray) -> np.ndarray:
 
 
 class PendulumVec:
-    """Pendulum-v1 vectorised for pipeline.usv.trpo: actions arrive in the +-30 'degree' range."""
+    """Pendulum-v1 vectorised for pipeline.usv.algorithms.trpo: actions arrive in the +-30 'degree' range."""
 
     def __init__(self, n: int, seed: int):
         import gymnasium as gym
@@ -180,7 +180,7 @@ def pendulum_score(policy_fn, episodes: int = 10, seed: int = 100) -> float:
 
 
 def bench_pendulum(total_steps: int) -> None:
-    from pipeline.usv import gail
+    from pipeline.usv.algorithms import gail
     from pipeline.usv.policy import Discriminator
     expert_score = pendulum_score(pendulum_expert)
     # demonstrations: 20 expert episodes

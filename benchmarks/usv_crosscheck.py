@@ -14,7 +14,7 @@ sb3 is given the same MDP as ours through two wrappers:
   degrees;
 * absorbing ends: on a termination the reward gains ``gamma r_abs / (1 - gamma)``, the value of
   the absorbing state that our TRPO bootstraps with (goal: ``r_max = 0``; collision or leaving
-  the area: ``r_min``, see :mod:`pipeline.usv.trpo`). sb3 bootstraps a termination with 0, and as
+  the area: ``r_min``, see :mod:`pipeline.usv.algorithms.trpo`). sb3 bootstraps a termination with 0, and as
   every step of this reward costs between 0 and -3, a crash is then the cheapest way out.
   ``--sb3-plain`` also runs sb3 without this wrapper to show what that does.
 
@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from pipeline import usv as usvlib
-from pipeline.params import get, load_params
+from pipeline.common.params import get, load_params
 from pipeline.usv import evaluate, trpo
 from pipeline.usv.env import END_GOAL, END_NAMES, MAX_ADJUST_DEG, USVEnv, USVVecEnv, parse_setup
 from pipeline.usv.policy import Actor, Critic

@@ -13,6 +13,10 @@ defaults:
   - schedule@schedules.il2: il2
   - schedule@schedules.drl1_il1: drl1_il1
   - schedule@schedules.il1_drl1: il1_drl1
+  # Beyond the study: DAgger, the standard remedy for BC's compounding errors
+  - schedule@schedules.dagger1: dagger1
+  - schedule@schedules.dagger2: dagger2
+  - schedule@schedules.il1_dagger1: il1_dagger1
   - usv: default             # the USV study (GAIL vs. TRPO)
   - _self_
   - optional profile: null   # `profile=smoke` shrinks every stage so the whole pipeline runs in minutes

@@ -48,7 +48,7 @@ def dump(params: dict[str, Any]) -> str:
 
 
 def write_params(path: Path, overrides: Sequence[str] = (), *, check: bool = False) -> dict[str, Any]:
-    from pipeline.io import write_text
+    from pipeline.common.io import write_text
 
     params = compose(overrides)
     if check:
@@ -107,7 +107,7 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
 def check_overrides(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
     """A group option that does not exist is refused (Hydra ignores a missing ``optional`` one,
     so ``profile=smok`` would silently give the full defaults)."""
-    from pipeline.params import ConfigError
+    from pipeline.common.params import ConfigError
 
     for o in overrides:
         key, sep, value = o.lstrip("+~").partition("=")
@@ -138,9 +138,9 @@ def _hydra_message(e: Exception) -> str:
 
 def check_params(params: dict[str, Any]) -> None:
     """Refuse a configuration the stages would refuse later (after DVC deleted their outputs),
-    with the stages' own validators; raises :class:`pipeline.params.ConfigError` (one line)."""
+    with the stages' own validators; raises :class:`pipeline.common.params.ConfigError` (one line)."""
+    from pipeline.common.params import ConfigError
     from pipeline.nav.schedule import parse_schedule, train_config
-    from pipeline.params import ConfigError
 
     defaults = compose([f"{k}={v}" for k, v in _group_choices(params).items()])
     unknown = _unknown_keys(params, defaults)
@@ -169,6 +169,7 @@ def check_params(params: dict[str, Any]) -> None:
             for kind in ("radar", "positional"):
                 usvlib.env_config(u, kind)
             usvlib.reward_config(u), usvlib.expert_config(u), usvlib.trpo_config(u), usvlib.gail_config(u)
+            usvlib.bc_config(u)
             usvlib.demo_gap_config(u)
             for setup in u.get("setups", []):
                 usvlib.parse_setup(setup)
@@ -204,7 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(f"{args.out} is up to date with conf/")
         return 0
-    from pipeline.params import ConfigError
+    from pipeline.common.params import ConfigError
 
     try:
         check_overrides(args.overrides)

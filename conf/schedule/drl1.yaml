@@ -1,4 +1,4 @@
-# A schedule: ordered phases {algorithm: drl | il (= bc), budget: {units | frames | seconds}}.
+# A schedule: ordered phases {algorithm: drl | il (= bc) | dagger, budget: {units | frames | seconds}}.
 # Placed at params key schedules.<name> by the defaults entry `- schedule@schedules.<name>: <name>`.
 # DRL 1 unit (the study: DRL 1 hour).
 phases:

@@ -1,7 +1,7 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
-schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1]   # the keys of `schedules` to train
+schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1, dagger1, dagger2, il1_dagger1]   # the keys of `schedules` to train
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
 # One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
 # (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two
@@ -55,3 +55,18 @@ bc:
   grad_clip_norm: 40.0
   optimizer: adam                     # adam | rmsprop (the DRL optimizer above)
   rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 0.1, eps_inside_sqrt: true, init_square_avg: 1.0}
+dagger:                               # DAgger (pipeline/nav/algorithms/dagger.py): BC's settings, plus the rounds of rollouts
+  batch_size: 4096
+  lr: 1.0e-3
+  anneal_lr: true
+  forms: [current, path]              # of the BC dataset that seeds the aggregate
+  grad_clip_norm: 40.0
+  optimizer: adam
+  rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 0.1, eps_inside_sqrt: true, init_square_avg: 1.0}
+  num_envs_per_scene: 64              # agents rolling out per scene in a round
+  rollout_steps: 40                   # steps per agent per round, each one labelled sample
+  updates_per_round: 16               # minibatch steps on the aggregate between rounds
+  beta0: 1.0                          # round 0 follows the expert (Ross et al.'s beta_1 = 1)
+  beta_decay: 0.5                     # beta_i = beta0 * beta_decay^i
+  max_episode_steps: 200              # a rollout episode restarts here
+  seed_with_dataset: true             # the aggregate starts as the BC dataset

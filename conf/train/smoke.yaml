@@ -12,3 +12,4 @@ env: {max_episode_steps: 200}
 drl: {num_envs_per_scene: 16}
 bc: {batch_size: 128}
 monitor: {points: 2, starts_per_target: 2, max_steps: 100}
+dagger: {batch_size: 128, num_envs_per_scene: 8, rollout_steps: 10, updates_per_round: 4}

@@ -3,7 +3,7 @@
 seed: 0                    # demonstrations (scripted-expert variability and starts)
 seeds: [0, 1, 2]           # training seeds per (setup, method)
 setups: [gaussian_positional, categorical_positional, gaussian_radar, categorical_radar]
-methods: [gail, trpo]
+methods: [gail, trpo, bc]  # bc: beyond the study, the baseline GAIL is usually compared with
 env:                       # pipeline.usv.env.EnvConfig
   dt: 1.0                  # s per step
   speed: 5.0               # m/s, constant
@@ -42,7 +42,7 @@ demo_gap:                  # pipeline.usv.expert.DemoGapConfig: recordings unlik
   radar_speckle: 0.0       # recorded radar pixels x (1 + N(0, s))
   radar_clutter: 0.0       # + |N(0, c)| sea clutter on the recorded images
   keep_failures: false     # keep failed recordings too (real recordings are not filtered)
-trpo:                      # pipeline.usv.trpo.TRPOConfig
+trpo:                      # pipeline.usv.algorithms.trpo.TRPOConfig
   n_envs: 16
   n_steps: 128
   gamma: 0.99
@@ -59,17 +59,22 @@ trpo:                      # pipeline.usv.trpo.TRPOConfig
   log_std_init: -0.5
   value_scale: 0.01
   fisher_form: auto        # auto: low-rank CG for Gaussian policies (exact, faster); generic: jvp/vjp products
-gail:                      # pipeline.usv.gail.GAILConfig
+gail:                      # pipeline.usv.algorithms.gail.GAILConfig
   reward_form: positive    # positive: -log(1-D); negative: log D; logit: log D - log(1-D)
   d_lr: 0.0003
   d_epochs: 1
   d_batch: 256
   absorbing: single         # single (one absorbing state, DAC) | outcome (goal and fail states) | none (bootstrap 0)
   logit_clip: 5.0
+bc:                        # pipeline.usv.algorithms.bc.BCConfig: supervised on the same demonstrations
+  batch_size: 256
+  lr: 0.001
+  log_every: 50
 train:
-  total_steps:             # environment steps per training run
+  total_steps:             # environment steps per training run (bc: minibatch updates, no simulator)
     gail: 49152
     trpo: 32768
+    bc: 2000
   torch_threads: 1
 evaluate:
   n_episodes: 15           # fixed validation starts (the study's protocol)

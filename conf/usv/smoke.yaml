@@ -17,6 +17,7 @@ train:
   total_steps:
     gail: 512
     trpo: 512
+    bc: 50
 evaluate:
   extended:
     n_episodes: 20

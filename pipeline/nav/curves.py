@@ -6,7 +6,8 @@ from __future__ import annotations
 import os
 from typing import Any, Sequence
 
-from pipeline.io import atomic_path
+from pipeline.common.io import atomic_path
+from pipeline.nav.algorithms.registry import ALGORITHMS
 
 
 def plot_curves(path: str | os.PathLike, history: Sequence[dict[str, Any]], phases: Sequence[dict[str, Any]],
@@ -19,11 +20,11 @@ def plot_curves(path: str | os.PathLike, history: Sequence[dict[str, Any]], phas
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
     panels = (("episode_length", "episode length (DRL)"), ("episode_return", "episode return (DRL)"), ("loss", "loss"))
     for ax, (key, label) in zip(axes, panels):
-        for algo, colour in (("drl", "tab:blue"), ("bc", "tab:orange")):
-            pts = [(r["frames"], r[key]) for r in history if r.get("algorithm") == algo and key in r]
+        for name, algo in ALGORITHMS.items():
+            pts = [(r["frames"], r[key]) for r in history if r.get("algorithm") == name and key in r]
             if pts:
                 x, y = zip(*pts)
-                ax.plot(x, y, color=colour, lw=1, label=algo.upper() if algo == "drl" else "IL (BC)")
+                ax.plot(x, y, color=algo.colour, lw=1, label=algo.label)
         for p in phases[:-1]:
             ax.axvline(p["end_frames"], color="grey", ls=":", lw=1)
         ax.set_xlabel("frames")

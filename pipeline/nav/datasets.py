@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.graph import unpack_mask
-from pipeline.io import atomic_path
+from pipeline.common.io import atomic_path
+from pipeline.scenes.graph import unpack_mask
 
 FORMS = ("current", "path")
 

@@ -50,7 +50,7 @@ class NavScene:
     @classmethod
     def from_scene(cls, scene, train_targets, train_dist: np.ndarray | None = None) -> "NavScene":
         """From a contract :class:`~pipeline.scenes.contract.Scene`; distances by BFS if not given."""
-        from pipeline.graph import distances_to
+        from pipeline.scenes.graph import distances_to
 
         tt = np.asarray(train_targets, np.int64)
         dist = distances_to(scene.graph, tt) if train_dist is None else np.asarray(train_dist, np.int32)

@@ -3,7 +3,7 @@
 This is the measure behind time-to-quality and the evaluation-vs-training-time curves. A probe
 holds, per scene, a fixed list of (target, start) episodes and their shortest distances; calling
 it runs the network's stochastic policy on all of them with the batched evaluator
-(:func:`pipeline.evaluation.run_episodes`, a fresh generator of a fixed seed each call, so two
+(:func:`pipeline.nav.evaluation.run_episodes`, a fresh generator of a fixed seed each call, so two
 calls on equal weights give equal numbers) and returns per scene:
 
 - ``length``: mean episode length, a failure counted at the probe's cap (as the study counts);
@@ -23,10 +23,10 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from pipeline.evaluation import EpisodeBatch, random_walk_episodes, run_episodes
-from pipeline.nav.bc import optimal_action_rate
+from pipeline.nav.algorithms.bc import optimal_action_rate
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
+from pipeline.nav.evaluation import EpisodeBatch, random_walk_episodes, run_episodes
 from pipeline.nav.model import SiameseActorCritic
 
 

@@ -15,23 +15,23 @@ Everything is checked, with the valid options named, before training starts.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-from pipeline.nav.a2c import A2CConfig, RMSPropConfig
-from pipeline.nav.bc import BCConfig
+from pipeline.common.params import ConfigError, build_dataclass, reject_unknown_keys
+from pipeline.nav.algorithms.a2c import A2CConfig, RMSPropConfig
+from pipeline.nav.algorithms.bc import BCConfig
+from pipeline.nav.algorithms.dagger import DAggerConfig
+from pipeline.nav.algorithms.registry import ALGORITHMS, ALIASES, canonical
 from pipeline.nav.env import EnvConfig
 from pipeline.nav.quality import MonitorConfig
-from pipeline.params import ConfigError, reject_unknown_keys
 
-ALGORITHMS = {"drl": "drl", "a2c": "drl", "bc": "bc", "il": "bc"}
 BUDGET_KINDS = ("frames", "units", "seconds")
 
 
 @dataclass(frozen=True)
 class Phase:
-    algorithm: str  # 'drl' or 'bc'
+    algorithm: str  # a key of pipeline.nav.algorithms.registry.ALGORITHMS
     frames: int | None  # budget in frames, or None when budgeted in seconds
     seconds: float | None
 
@@ -64,8 +64,10 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
             raise ConfigError(f"{at}: expected a mapping {{algorithm, budget}}, got {ph!r}")
         reject_unknown_keys(ph, ("algorithm", "budget"), where=at)
         algo = ph.get("algorithm")
-        if algo not in ALGORITHMS:
-            raise ConfigError(f"{at}.algorithm: unknown algorithm {algo!r}; valid: {', '.join(sorted(ALGORITHMS))}")
+        algorithm = canonical(algo) if isinstance(algo, str) else None
+        if algorithm is None:
+            valid = sorted([*ALGORITHMS, *ALIASES])
+            raise ConfigError(f"{at}.algorithm: unknown algorithm {algo!r}; valid: {', '.join(valid)}")
         budget = ph.get("budget")
         if not isinstance(budget, Mapping) or not budget:
             raise ConfigError(f"{at}: a phase needs a budget, one of: {', '.join(BUDGET_KINDS)} "
@@ -79,13 +81,13 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise ConfigError(f"{at}.budget.{kind}: must be a positive number, got {value!r}")
         if kind == "seconds":
-            phases.append(Phase(ALGORITHMS[algo], None, float(value)))
+            phases.append(Phase(algorithm, None, float(value)))
         else:
-            per_unit = samples_per_unit if ALGORITHMS[algo] == "bc" and samples_per_unit else frames_per_unit
+            per_unit = samples_per_unit if ALGORITHMS[algorithm].unit == "samples" and samples_per_unit else frames_per_unit
             frames = int(round(value * per_unit)) if kind == "units" else int(value)
             if frames <= 0:
                 raise ConfigError(f"{at}.budget.{kind}: {value} is less than one frame")
-            phases.append(Phase(ALGORITHMS[algo], frames, None))
+            phases.append(Phase(algorithm, frames, None))
     scenes = cfg.get("scenes") or list(all_scenes)
     if isinstance(scenes, str):
         scenes = [scenes]
@@ -124,35 +126,14 @@ class TrainConfig:
     monitor: MonitorConfig = MonitorConfig()
     drl: A2CConfig = A2CConfig()
     bc: BCConfig = BCConfig()
-
-
-def _build(cls: type, data: Mapping[str, Any] | None, where: str) -> Any:
-    data = dict(data or {})
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    reject_unknown_keys(data, fields, where=where)
-    kw = {}
-    for name, value in data.items():
-        default = fields[name].default
-        if dataclasses.is_dataclass(default):
-            kw[name] = _build(type(default), value, f"{where}.{name}")
-        elif isinstance(default, tuple):
-            kw[name] = tuple(value)
-        elif isinstance(default, bool):
-            kw[name] = bool(value)
-        elif isinstance(default, int) and not isinstance(default, bool):
-            kw[name] = int(value)
-        elif isinstance(default, float):
-            kw[name] = float(value)
-        else:
-            kw[name] = value
-    return cls(**kw)
+    dagger: DAggerConfig = DAggerConfig()
 
 
 def train_config(data: Mapping[str, Any] | None, where: str = "train") -> TrainConfig:
     """Build :class:`TrainConfig` from ``params['train']`` (keys not listed keep their defaults;
     ``seeds``, ``schedule_names`` and ``datasets_seed`` belong to the stages and are ignored here)."""
     data = {k: v for k, v in dict(data or {}).items() if k not in ("seeds", "schedule_names", "datasets_seed")}
-    return _build(TrainConfig, data, where)
+    return build_dataclass(TrainConfig, data, where)
 
 
 __all__ = ["ALGORITHMS", "BUDGET_KINDS", "Phase", "Schedule", "parse_schedule", "TrainConfig", "train_config",

@@ -26,9 +26,9 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import torch
 
-from pipeline.io import atomic_path
-from pipeline.nav.a2c import A2C, linear_lr
-from pipeline.nav.bc import BC
+from pipeline.common.io import atomic_path
+from pipeline.nav.algorithms.a2c import linear_lr
+from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
@@ -71,11 +71,50 @@ def bfloat16_is_native() -> bool:
         return False
 
 
-def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet) -> str:
+def _digest(*arrays: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype}{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def code_digest() -> str:
+    """The source of the training code (``pipeline/nav/`` and ``pipeline/common/``): a checkpoint
+    written by other code is not resumed."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted([*(root / "nav").rglob("*.py"), *(root / "common").rglob("*.py")]):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet,
+                bc_data: Sequence[BCDataset] = ()) -> str:
+    """What a checkpoint must agree with to be resumed: the schedule, config and seed, every input
+    the training reads (features, graph, training targets and their distances, BC samples) and the
+    training code itself."""
+    inputs = {s.name: _digest(s.features, s.graph, s.train_targets, s.train_dist) for s in scenes.scenes}
+    data = {d.scene: _digest(d.history, d.target, d.optimal, d.form) for d in bc_data}
     blob = json.dumps({"schedule": dataclasses.asdict(schedule), "cfg": dataclasses.asdict(cfg), "seed": seed,
-                       "scenes": scenes.names, "n": scenes.num_states, "d": scenes.feature_dim,
-                       "features": float(scenes.features.double().sum())}, sort_keys=True, default=str)
+                       "scenes": scenes.names, "inputs": inputs, "bc_data": data, "code": code_digest()},
+                      sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def read_checkpoint(path: Path) -> dict[str, Any] | None:
+    """A resume checkpoint, or None (with a note naming it) when it is empty, truncated or not one."""
+    try:
+        loaded = torch.load(path, weights_only=False)
+    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError... for a bad file
+        print(f"note: {path}: unreadable checkpoint ({type(exc).__name__}: {str(exc).strip()[:80]}); starting afresh")
+        return None
+    if not isinstance(loaded, dict) or "config_hash" not in loaded:
+        print(f"note: {path}: not a training checkpoint; starting afresh")
+        return None
+    return loaded
 
 
 def _save(path: Path, obj: dict[str, Any]) -> None:
@@ -91,7 +130,7 @@ def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
         vals = [b[k] for b in buf if k in b]
         if vals:
             rec[k] = float(np.mean(vals))
-    if algorithm == "drl":
+    if ALGORITHMS[algorithm].episodes:
         lengths = [x for b in buf for x in b["episodes"]["length"]]
         returns = [x for b in buf for x in b["episodes"]["return"]]
         rec["episodes"] = len(lengths)
@@ -121,15 +160,15 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     rng = np.random.default_rng(int(seed))
     model = SiameseActorCritic(scenes.feature_dim, scenes.names, cfg.hidden, generator=gen)
     model.matmul_dtype = matmul_dtype_of(cfg.matmul_dtype)
-    chash = config_hash(schedule, cfg, seed, scenes)
+    chash = config_hash(schedule, cfg, seed, scenes, bc_data)
     resume_path = Path(resume_path) if resume_path is not None else None
     ck: dict[str, Any] | None = None
     if resume_path is not None and resume_path.exists():
-        loaded = torch.load(resume_path, weights_only=False)
-        if loaded.get("config_hash") == chash:
+        loaded = read_checkpoint(resume_path)
+        if loaded is not None and loaded.get("config_hash") == chash:
             ck = loaded
-        else:
-            print(f"note: {resume_path} belongs to another configuration; starting afresh")
+        elif loaded is not None:
+            print(f"note: {resume_path} was written for other inputs, configuration or code; starting afresh")
     resumed = ck is not None
     history: list[dict[str, Any]] = ck["history"] if ck else []
     quality: list[dict[str, Any]] = ck.get("quality", []) if ck else []
@@ -153,12 +192,10 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         if ck is not None and ck["phase_index"] == pi:
             gen.set_state(ck["torch_generator"])
             rng.bit_generator.state = ck["numpy_generator"]
-        if phase.algorithm == "drl":
-            trainer: A2C | BC = A2C(model, scenes, cfg.drl, cfg.env, gen)
-            lr0, anneal = cfg.drl.lr, cfg.drl.anneal_lr
-        else:
-            trainer = BC(model, scenes, bc_data, cfg.bc, rng)
-            lr0, anneal = cfg.bc.lr, cfg.bc.anneal_lr
+        algo = ALGORITHMS[phase.algorithm]
+        trainer: Trainer = algo.make(model, scenes, bc_data, cfg, gen, rng)
+        algo_cfg = getattr(cfg, algo.config)
+        lr0, anneal = algo_cfg.lr, algo_cfg.anneal_lr
         frames = updates = 0
         seconds_before = 0.0
         buf: list[dict[str, Any]] = []

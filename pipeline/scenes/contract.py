@@ -29,7 +29,8 @@ from typing import Any, Mapping
 import h5py
 import numpy as np
 
-from pipeline.io import atomic_path
+from pipeline.common.errors import InputError
+from pipeline.common.io import atomic_path
 
 ACTIONS = ("forward", "turn_right", "turn_left", "backward")
 NUM_ACTIONS = len(ACTIONS)
@@ -37,7 +38,7 @@ KEYS = ("observation", "resnet_feature", "location", "rotation", "graph", "short
 HEADINGS = (0, 90, 180, 270)
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """A scene dump breaks the contract. The message names file, key and first bad index."""
 
 
@@ -46,7 +47,7 @@ class Scene:
     """One scene held in memory, in the contract's own layout (see the module docstring).
 
     ``distance`` may be ``None`` for a scene too large for an N x N matrix; it is then
-    computed per target by :mod:`pipeline.graph` when needed.
+    computed per target by :mod:`pipeline.scenes.graph` when needed.
     """
 
     observation: np.ndarray  # (N, H, W, 3) uint8
@@ -136,7 +137,7 @@ def validate_scene(scene: Scene, source: str = "<memory>", *, check_distances: b
             raise _fail(source, "shortest_path_distance", f"shape {d.shape}; expected ({n}, {n})")
         _check_dtype(d, "iu", source, "shortest_path_distance", "int32 or int64")
         if check_distances:
-            from pipeline.graph import all_pairs_distances
+            from pipeline.scenes.graph import all_pairs_distances
 
             bfs = all_pairs_distances(g)
             wrong = bfs != d

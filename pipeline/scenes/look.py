@@ -5,7 +5,7 @@ the map is derived from ``location`` and ``graph`` only (cells = distinct locati
 0.5 m squares shaded by how many headings they hold; an arrow per heading; a thick line
 between two neighbouring cells that no forward move joins, i.e. a wall or obstacle edge). When
 a MiniWorld layout is known -- passed in, or stored in ``scene.attrs['layout_json']`` by
-:mod:`pipeline.scenes.miniworld_source` -- room walls, doorways, furniture footprints and
+:mod:`pipeline.scenes.sources.miniworld` -- room walls, doorways, furniture footprints and
 pictures are drawn too. The strip shows ``num_views`` first-person views spread over the scene,
 each labelled with its state id and (x, y, heading); the same ids are marked on the map.
 """
@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from pipeline.io import atomic_path  # noqa: E402
+from pipeline.common.io import atomic_path  # noqa: E402
 from pipeline.scenes.contract import Scene  # noqa: E402
 
 
@@ -77,7 +77,7 @@ def _load_layout(scene: Scene, layout):
         return layout
     text = scene.attrs.get("layout_json") if hasattr(scene.attrs, "get") else None
     if text:
-        from pipeline.scenes.miniworld_source import Layout
+        from pipeline.scenes.sources.miniworld import Layout
 
         return Layout.from_json(text if isinstance(text, str) else text.decode())
     return None

@@ -18,12 +18,12 @@ from typing import Any
 import h5py
 import numpy as np
 
-from pipeline.io import write_json
+from pipeline.common.cli import cli, scene_stage_args
+from pipeline.common.io import write_json
+from pipeline.common.params import get
+from pipeline.common.seeding import derive_seed
 from pipeline.nav.datasets import FORMS, BCDataset, build_bc_dataset, write_bc_dataset
-from pipeline.params import get
 from pipeline.scenes.contract import read_scene
-from pipeline.stages.common import cli, scene_stage_args
-from pipeline.seeding import derive_seed
 
 
 def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed: int, out: Path, report: Path) -> BCDataset:

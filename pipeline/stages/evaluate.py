@@ -21,33 +21,27 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline.evaluation import EpisodeBatch, check_compatible, random_walk_episodes, run_episodes
-from pipeline.io import atomic_path, write_json
-from pipeline.params import get, load_params
-from pipeline.scenes.contract import Scene, read_scene
-from pipeline.seeding import derive_seed
-from pipeline.splits import Split
-from pipeline.stages.common import cli, set_threads
-
-REFERENCE_POLICIES = ("random", "oracle")
-
-
-def _oracle(targets: np.ndarray, starts: np.ndarray, shortest: np.ndarray) -> EpisodeBatch:
-    """The shortest-path policy: ``shortest`` steps, always successful where reachable."""
-    return EpisodeBatch(targets, starts, shortest.astype(np.int64), shortest >= 0,
-                        np.where(shortest >= 0, targets, starts))
-
-
-def episodes_for(split: Split) -> tuple[np.ndarray, np.ndarray]:
-    targets = np.concatenate([[t] * len(split.eval_starts[str(t)]) for t in split.eval_targets]).astype(np.int64)
-    starts = np.concatenate([split.eval_starts[str(t)] for t in split.eval_targets]).astype(np.int64)
-    return targets, starts
+from pipeline.common.cli import cli, set_threads
+from pipeline.common.io import atomic_path, write_json
+from pipeline.common.params import get, load_params
+from pipeline.common.seeding import derive_seed
+from pipeline.nav.evaluation import (
+    REFERENCE_POLICIES,
+    check_compatible,
+    episodes_for,
+    load_scenes,
+    oracle_episodes,
+    random_walk_episodes,
+    run_episodes,
+)
+from pipeline.nav.splits import Split
+from pipeline.scenes.contract import Scene
 
 
 def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, model_path: Path | None,
         max_steps: int, eval_seed: int, progress: bool = False) -> pd.DataFrame:
     """Per-episode records of one model (or reference policy) on every scene's unseen targets."""
-    from pipeline.graph import distances_to
+    from pipeline.scenes.graph import distances_to
 
     model = None
     if schedule not in REFERENCE_POLICIES:
@@ -72,7 +66,7 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
         if schedule == "random":
             batch = random_walk_episodes(scene.graph, targets, starts, max_steps, gen)
         elif schedule == "oracle":
-            batch = _oracle(targets, starts, dist[inv, starts])
+            batch = oracle_episodes(targets, starts, dist[inv, starts])
         else:
             batch = run_episodes(model, heads[scene.name], scene.features(0), scene.graph, targets, starts,
                                  max_steps=max_steps, generator=gen)
@@ -82,17 +76,6 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
             "shortest": dist[inv, starts], "final_distance": dist[inv, batch.final_state],
         }))
     return pd.concat(frames, ignore_index=True)
-
-
-def load_scenes(names: Sequence[str], scene_dir: Path, split_dir: Path) -> list[tuple[Scene, Split]]:
-    import json
-
-    out = []
-    for name in names:
-        scene = read_scene(scene_dir / f"{name}.h5", load_observation=False, check_distances=False)
-        split = Split.from_dict(json.loads((split_dir / f"{name}.json").read_text()))
-        out.append((scene, split))
-    return out
 
 
 def write_records(out_dir: Path, records: pd.DataFrame, extra: Mapping[str, Any]) -> None:

@@ -12,31 +12,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
-from pipeline.experts import ExpertTable, compute_experts, summarise
-from pipeline.io import atomic_path, write_json
-from pipeline.params import get
+from pipeline.common.cli import cli, scene_stage_args
+from pipeline.common.io import write_json
+from pipeline.common.params import get
 from pipeline.scenes.contract import read_scene
-from pipeline.stages.common import cli, scene_stage_args
-
-
-def write_table(path: Path, table: ExpertTable, attrs: dict[str, Any]) -> None:
-    with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as fh:
-            fh.create_dataset("targets", data=table.targets)
-            fh.create_dataset("distance", data=table.distance, compression="gzip")
-            fh.create_dataset("optimal_actions", data=table.optimal_actions, compression="gzip")
-            for k, v in attrs.items():
-                fh.attrs[k] = v
-
-
-def read_table(path: Path) -> ExpertTable:
-    """Read an expert table written by this stage."""
-    with h5py.File(path, "r") as fh:
-        return ExpertTable(targets=fh["targets"][()].astype(np.int64), distance=fh["distance"][()].astype(np.int32),
-                           optimal_actions=fh["optimal_actions"][()].astype(np.uint8))
+from pipeline.scenes.experts import compute_experts, summarise, write_table
 
 
 def run(scene_path: Path, split_path: Path, all_pairs_max_states: int, out: Path, report: Path) -> dict[str, Any]:

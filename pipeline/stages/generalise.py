@@ -14,39 +14,11 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-import torch
-
-from pipeline.evaluation import check_compatible, run_episodes
-from pipeline.generalisation import generalisation_records
-from pipeline.io import atomic_path, write_json
-from pipeline.params import get, load_params
-from pipeline.seeding import derive_seed
-from pipeline.stages.common import cli, set_threads
-from pipeline.stages.evaluate import load_scenes
-
-
-def traces(model, scenes, count: int, max_steps: int, seed: int) -> list[dict]:
-    """Up to ``count`` trajectories per scene, to a trained target, from its farthest start."""
-    from pipeline.graph import distances_to
-
-    out = []
-    for scene, split in scenes:
-        head = model.scene_names.index(scene.name)
-        rng = np.random.default_rng(derive_seed(seed, scene.name, "traces"))
-        targets = rng.choice(np.asarray(split.train_targets), size=min(count, len(split.train_targets)), replace=False)
-        d = distances_to(scene.graph, targets)
-        starts = np.array([int(np.argmax(row)) for row in d])
-        trace: list = []
-        batch = run_episodes(model, head, scene.features(0), scene.graph, targets, starts, max_steps=max_steps,
-                             generator=torch.Generator().manual_seed(seed), trace=trace)
-        path = np.stack([starts] + trace, axis=1) if trace else starts[:, None]
-        for i in range(len(targets)):
-            steps = int(batch.steps[i])
-            out.append({"scene": scene.name, "target": int(targets[i]), "start": int(starts[i]),
-                        "success": bool(batch.success[i]), "steps": steps,
-                        "shortest": int(d[i, starts[i]]), "path": path[i, : steps + 1].tolist()})
-    return out
+from pipeline.common.cli import cli, set_threads
+from pipeline.common.io import atomic_path, write_json
+from pipeline.common.params import get, load_params
+from pipeline.nav.evaluation import check_compatible, load_scenes
+from pipeline.nav.generalisation import generalisation_records, traces
 
 
 def run(model_path: Path, scenes, cfg, out_dir: Path) -> dict:

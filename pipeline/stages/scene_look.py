@@ -8,9 +8,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pipeline.io import atomic_path
+from pipeline.common.cli import cli
+from pipeline.common.io import atomic_path
 from pipeline.scenes.contract import read_scene
-from pipeline.stages.common import cli
 
 
 def run(scene_path: Path, out_dir: Path) -> list[Path]:

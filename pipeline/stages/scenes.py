@@ -10,10 +10,10 @@ import time
 from pathlib import Path
 from typing import Any, Mapping
 
-from pipeline.params import get
+from pipeline.common.cli import cli, scene_stage_args, set_threads
+from pipeline.common.params import get
 from pipeline.scenes.contract import write_scene
-from pipeline.scenes.sources import build_scene
-from pipeline.stages.common import cli, scene_stage_args, set_threads
+from pipeline.scenes.sources.registry import build_scene
 
 
 def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], out: Path, *,
@@ -21,7 +21,7 @@ def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
     """Build, validate and write scene ``name``; return a short summary. Nothing is written on error."""
     names = list(scenes_cfg.get("names", []))
     if name not in names:
-        from pipeline.params import ConfigError
+        from pipeline.common.params import ConfigError
 
         raise ConfigError(f"scene '{name}' is not in scenes.names; valid: {', '.join(names)}")
     t0 = time.perf_counter()

@@ -8,12 +8,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from pipeline.io import write_json
-from pipeline.params import get
+from pipeline.common.cli import cli, scene_stage_args
+from pipeline.common.io import write_json
+from pipeline.common.params import get
+from pipeline.common.seeding import derive_seed
+from pipeline.nav.splits import Split, make_split
 from pipeline.scenes.contract import read_scene
-from pipeline.seeding import derive_seed
-from pipeline.splits import Split, make_split
-from pipeline.stages.common import cli, scene_stage_args
 
 
 def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:

@@ -23,21 +23,21 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pipeline.io import atomic_path, write_json
+from pipeline.common.cli import cli, set_threads
+from pipeline.common.io import atomic_path, write_json
+from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav.curves import plot_curves
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
-from pipeline.nav.quality import AccuracyProbe, Monitor, ProbeScene, episodes_probe, training_target_probe
 from pipeline.nav.env import NavScene, SceneSet
+from pipeline.nav.quality import AccuracyProbe, Monitor, ProbeScene, episodes_probe, training_target_probe
 from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
 from pipeline.nav.train import RunResult, run_schedule, save_model
-from pipeline.params import ConfigError, get, load_params
-from pipeline.stages.common import cli, set_threads
 
 
 def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, experts_dir: Path) -> SceneSet:
     """Scenes with their training targets (from the split) and distances (from the experts)."""
     from pipeline.scenes.contract import read_scene
-    from pipeline.stages.experts import read_table
+    from pipeline.scenes.experts import read_table
 
     out = []
     for name in names:
@@ -57,7 +57,7 @@ def build_monitor(scenes: SceneSet, bc_data: Sequence, cfg: TrainConfig, splits_
                   experts_dir: Path) -> Monitor:
     """Probes of the training targets and of the unseen evaluation targets (fixed starts from the
     split), and BC accuracy on the training samples and on the unseen targets' samples."""
-    from pipeline.stages.experts import read_table
+    from pipeline.scenes.experts import read_table
 
     mc = cfg.monitor
     unseen, heldout = [], []

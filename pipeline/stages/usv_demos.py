@@ -10,43 +10,37 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from pipeline import usv as usvlib
-from pipeline.io import atomic_path
-from pipeline.params import get, load_params
-from pipeline.usv.expert import Demonstrations, collect_demonstrations
-
-OUT_DIR = Path("data/usv/demos")
+from pipeline.common import layout
+from pipeline.common.cli import cli
+from pipeline.common.io import atomic_path
+from pipeline.common.params import get, load_params
+from pipeline.usv.expert import Demonstrations
+from pipeline.usv.train import record_demonstrations
 
 
-def demo_path(out_dir: str | Path, obs_kind: str) -> Path:
-    return Path(out_dir) / f"demos_{obs_kind}.npz"
-
-
-def run(usv: dict[str, Any], out_dir: str | Path = OUT_DIR) -> dict[str, Demonstrations]:
-    """Collect and write the demonstrations; returns them by observation kind."""
-    cfgs = {kind: usvlib.env_config(usv, kind) for kind in ("radar", "positional")}
-    demos = collect_demonstrations(cfgs, usvlib.expert_config(usv), np.random.default_rng(int(usv["seed"])),
-                                   gap=usvlib.demo_gap_config(usv))
-    with atomic_path(out_dir, directory=True) as tmp:
+def run(usv: dict[str, Any], out_dir: str | Path = layout.USV_DEMOS) -> dict[str, Demonstrations]:
+    """Record and write the demonstrations; returns them by observation kind."""
+    demos = record_demonstrations(usv)
+    with atomic_path(Path(out_dir), directory=True) as tmp:
         for kind, demo in demos.items():
-            demo.save(demo_path(tmp, kind))
+            demo.save(layout.demo_path(tmp, kind))
     return demos
 
 
-def main(argv: list[str] | None = None) -> None:
+@cli
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", default="params.yaml")
-    parser.add_argument("--out", default=str(OUT_DIR))
+    parser.add_argument("--out", default=str(layout.USV_DEMOS))
     args = parser.parse_args(argv)
     usv = get(load_params(args.params), "usv", source=args.params)
     for key in ("seed", "env", "expert"):
         get(usv, key, source=f"{args.params}: usv")
     demos = run(usv, args.out)
     for kind, d in demos.items():
-        print(f"{kind}: {d.n_episodes} episodes, {len(d.actions)} steps -> {demo_path(args.out, kind)}")
+        print(f"{kind}: {d.n_episodes} episodes, {len(d.actions)} steps -> {layout.demo_path(args.out, kind)}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -17,39 +17,36 @@ from typing import Any
 import numpy as np
 
 from pipeline import usv as usvlib
-from pipeline.io import write_json
-from pipeline.params import get
-from pipeline.stages.usv_train import MODEL_ROOT, load_actor, load_usv, model_dir
-from pipeline.usv.env import METHODS, SetupError, parse_setup
-from pipeline.usv.evaluate import OUTCOME_KEYS, evaluate_expert, evaluate_policy, extended_scenario
+from pipeline.common import layout
+from pipeline.common.cli import cli
+from pipeline.common.io import write_json
+from pipeline.common.params import get
+from pipeline.usv.env import SetupError, parse_setup
+from pipeline.usv.evaluate import OUTCOME_KEYS, evaluate_expert, evaluate_policy, outcomes
+from pipeline.usv.policy import load_actor
+from pipeline.usv.train import check_method
 
-OUT = Path("data/usv/evaluation.json")
+SETS = ("extended", "shifted")
 
 
-def run(usv: dict[str, Any], models_root: str | Path = MODEL_ROOT, out: str | Path | None = OUT) -> dict[str, Any]:
+def run(usv: dict[str, Any], models_root: str | Path = layout.USV_MODELS,
+        out: str | Path | None = layout.USV_EVALUATION) -> dict[str, Any]:
     setups, methods, seeds = list(usv["setups"]), list(usv["methods"]), [int(s) for s in usv["seeds"]]
     for s in setups:
         parse_setup(s)
     for m in methods:
-        if m not in METHODS:
-            raise SetupError(f"unknown method '{m}'; valid: {', '.join(METHODS)}")
-    n = _count(usv, "evaluate.n_episodes")
+        check_method(m)
+    n = usvlib.episode_count(usv, "evaluate.n_episodes")
     sample_seed = int(get(usv, "evaluate.sample_seed", source="usv"))
-    sets = {}
-    for name in ("extended", "shifted"):
-        spec = get(usv, f"evaluate.{name}", source="usv")
-        noise, offset = float(spec["heading_noise_deg"]), float(spec["goal_offset"])
-        if not (np.isfinite(noise) and noise >= 0 and np.isfinite(offset) and offset >= 0):
-            raise SetupError(f"usv.evaluate.{name}: heading_noise_deg {noise} and goal_offset {offset} must be "
-                             "finite and >= 0")
-        sets[name] = (_count(usv, f"evaluate.{name}.n_episodes"), int(spec["seed"]), noise, offset)
+    sets = {name: usvlib.start_set(usv, name) for name in SETS}
     runs = []
     for setup in setups:
         _, obs_kind = parse_setup(setup)
         cfg = usvlib.env_config(usv, obs_kind)
+        scenarios = {name: s.scenario(cfg) for name, s in sets.items()}  # the same for every policy
         for method in methods:
             for seed in seeds:
-                path = model_dir(models_root, setup, method, seed)
+                path = layout.usv_model_dir(models_root, setup, method, seed)
                 if not (path / "policy.pt").exists():
                     raise FileNotFoundError(f"{path}/policy.pt: missing; run usv_train for {setup} {method} {seed}")
                 actor, meta = load_actor(path)
@@ -58,16 +55,13 @@ def run(usv: dict[str, Any], models_root: str | Path = MODEL_ROOT, out: str | Pa
                 rec = evaluate_policy(actor, cfg, n)
                 sampled = evaluate_policy(actor, cfg, n, sample_seed=sample_seed + seed)
                 rec["sampled"] = {k: sampled[k] for k in OUTCOME_KEYS}
-                for name, (m, set_seed, noise, offset) in sets.items():
-                    scen = extended_scenario(cfg, m, np.random.default_rng(set_seed), heading_noise_deg=noise,
-                                             goal_offset=offset)
-                    other = evaluate_policy(actor, cfg, scenario=scen)
-                    rec[name] = {k: other[k] for k in OUTCOME_KEYS}
+                rec.update(outcomes(actor, cfg, scenarios))
                 runs.append({"setup": setup, "method": method, "seed": seed, **rec})
     expert_rng = np.random.default_rng(int(get(usv, "evaluate.expert_seed", source="usv")))
     expert = evaluate_expert(usvlib.env_config(usv, "positional"), usvlib.expert_config(usv), expert_rng, n)
-    result = {"n_episodes": n, "sets": {k: {"n_episodes": v[0], "seed": v[1], "heading_noise_deg": v[2],
-                                            "goal_offset": v[3]} for k, v in sets.items()},
+    result = {"n_episodes": n, "sets": {k: {"n_episodes": v.n_episodes, "seed": v.seed,
+                                            "heading_noise_deg": v.heading_noise_deg, "goal_offset": v.goal_offset}
+                                        for k, v in sets.items()},
               "sample_seed": sample_seed, "seeds": seeds, "setups": setups, "methods": methods,
               "reward_normalised": bool(usvlib.reward_config(usv).normalised), "runs": runs, "expert": expert}
     if out is not None:
@@ -75,25 +69,20 @@ def run(usv: dict[str, Any], models_root: str | Path = MODEL_ROOT, out: str | Pa
     return result
 
 
-def _count(usv: dict[str, Any], key: str) -> int:
-    value = get(usv, key, source="usv")
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise SetupError(f"usv.{key}: {value!r}; expected a whole number of episodes >= 1")
-    return value
-
-
-def main(argv: list[str] | None = None) -> None:
+@cli
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", default="params.yaml")
-    parser.add_argument("--models", default=str(MODEL_ROOT))
-    parser.add_argument("--out", default=str(OUT))
+    parser.add_argument("--models", default=str(layout.USV_MODELS))
+    parser.add_argument("--out", default=str(layout.USV_EVALUATION))
     args = parser.parse_args(argv)
-    usv = load_usv(args.params)
+    usv = usvlib.load_usv(args.params)
     res = run(usv, args.models, args.out)
     for r in res["runs"]:
         print(f"{r['setup']:24s} {r['method']:5s} seed {r['seed']}: {np.mean(r['success']) * 100:5.1f} %")
     print(f"expert: {np.mean(res['expert']['success']) * 100:.1f} %")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -13,16 +13,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pipeline.io import atomic_path, write_json, write_text
-from pipeline.params import get, load_params
-from pipeline.stages.usv_evaluate import OUT as EVAL_PATH
+from pipeline.common import layout
+from pipeline.common.cli import cli
+from pipeline.common.io import atomic_path, write_json, write_text
+from pipeline.common.params import get, load_params
 from pipeline.usv import report
 
-OUT_DIR = Path("reports/usv")
-ABLATIONS_DIR = Path("data/usv/ablations")
 
-
-def read_ablations(usv: dict[str, Any] | None, ablations_dir: str | Path = ABLATIONS_DIR) -> list[dict]:
+def read_ablations(usv: dict[str, Any] | None, ablations_dir: str | Path = layout.USV_ABLATIONS) -> list[dict]:
     """The ablation records of the variants ``usv.ablations.variants`` names, in that order."""
     names = list(((usv or {}).get("ablations") or {}).get("variants") or {})
     out = []
@@ -34,7 +32,7 @@ def read_ablations(usv: dict[str, Any] | None, ablations_dir: str | Path = ABLAT
     return out
 
 
-def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = OUT_DIR,
+def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str | Path = layout.USV_REPORTS,
         usv: dict[str, Any] | None = None, ablations: list[dict] | None = None) -> list[dict]:
     level = float(report_params["ci_level"])
     if not 0.0 < level < 1.0:
@@ -50,18 +48,20 @@ def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str 
     return rows
 
 
-def main(argv: list[str] | None = None) -> None:
+@cli
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", default="params.yaml")
-    parser.add_argument("--evaluation", default=str(EVAL_PATH))
-    parser.add_argument("--ablations", default=str(ABLATIONS_DIR))
-    parser.add_argument("--out", default=str(OUT_DIR))
+    parser.add_argument("--evaluation", default=str(layout.USV_EVALUATION))
+    parser.add_argument("--ablations", default=str(layout.USV_ABLATIONS))
+    parser.add_argument("--out", default=str(layout.USV_REPORTS))
     args = parser.parse_args(argv)
     usv = get(load_params(args.params), "usv", source=args.params)
     evaluation = json.loads(Path(args.evaluation).read_text())
     run(evaluation, usv["report"], args.out, usv, read_ablations(usv, args.ablations))
     print((Path(args.out) / "table.md").read_text())
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -42,6 +42,8 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
+from pipeline.common.params import ConfigError
+
 OBS_KINDS = ("positional", "radar")
 ACTION_TYPES = ("gaussian", "categorical")
 MAX_ADJUST_DEG = 30.0
@@ -52,7 +54,7 @@ END_NAMES = {END_NONE: "timeout", END_GOAL: "goal", END_COLLISION: "collision", 
 MIN_RADAR_SIZE = 7  # the policy's 7x7 stride-4 convolution needs at least 7 pixels
 
 
-class SetupError(ValueError):
+class SetupError(ConfigError):
     """An unknown setup, observation kind, action type, or an unusable option value."""
 
 
@@ -374,9 +376,6 @@ SETUPS = {
     "gaussian_radar": ("gaussian", "radar"),
     "categorical_radar": ("categorical", "radar"),
 }
-METHODS = ("gail", "trpo")
-
-
 def parse_setup(setup: str) -> tuple[str, str]:
     """``'gaussian_radar'`` -> ``('gaussian', 'radar')``; raises naming the valid setups."""
     if setup not in SETUPS:

@@ -27,6 +27,7 @@ seeds. Against the study's k/15: Fisher's exact test (:func:`paper_verdict`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -193,3 +194,28 @@ def paper_verdict(k: int, n: int, k_paper: int, n_paper: int = PAPER_EPISODES, *
     lo, hi = wilson(k, n, level)
     plo, phi = wilson(k_paper, n_paper, level)
     return ("reproduced" if plo - 1e-12 <= lo and hi <= phi + 1e-12 else "inconclusive"), p
+
+
+@dataclass(frozen=True)
+class StartSet:
+    """A validation set beyond the study's 15 starts (``usv.evaluate.<name>``): ``n_episodes``
+    starts spread like the study's, headings off the pole line by N(0, ``heading_noise_deg``),
+    goals shifted sideways by up to ``goal_offset`` metres, drawn from ``seed``."""
+
+    n_episodes: int
+    seed: int
+    heading_noise_deg: float
+    goal_offset: float
+
+    def scenario(self, cfg: EnvConfig) -> Scenario:
+        return extended_scenario(cfg, self.n_episodes, np.random.default_rng(self.seed),
+                                 heading_noise_deg=self.heading_noise_deg, goal_offset=self.goal_offset)
+
+
+def outcomes(actor, cfg: EnvConfig, scenarios: dict[str, Scenario]) -> dict[str, dict]:
+    """The policy's outcomes (:data:`OUTCOME_KEYS`) on each named scenario."""
+    out = {}
+    for name, scen in scenarios.items():
+        rec = evaluate_policy(actor, cfg, scenario=scen)
+        out[name] = {k: rec[k] for k in OUTCOME_KEYS}
+    return out

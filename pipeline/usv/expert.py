@@ -31,13 +31,13 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.usv.env import (END_GOAL, MAX_ADJUST_DEG, EnvConfig, SetupError, USVBatch,
-                              random_scenario, wrap)
+from pipeline.common.errors import InputError
+from pipeline.usv.env import END_GOAL, MAX_ADJUST_DEG, EnvConfig, SetupError, USVBatch, random_scenario, wrap
 
 SUCCESS_CLEARANCE = 10.0  # m, a demonstration (and a validation episode) must stay this far off
 
 
-class DemonstrationError(ValueError):
+class DemonstrationError(InputError):
     """A demonstration array or file has the wrong shape or content; the message names it."""
 
 

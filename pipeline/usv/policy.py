@@ -11,7 +11,7 @@ Heads:
 * Categorical actor: 40 logits; bin ``k`` means the centre ``-29.25 + 1.5 k`` degrees.
 * Critic: its own trunk, linear value head.
 * Discriminator: a trunk whose vector input is ``[obs vector, u / 30, goal_absorbing,
-  fail_absorbing]`` and a single logit (see :mod:`pipeline.usv.gail`).
+  fail_absorbing]`` and a single logit (see :mod:`pipeline.usv.algorithms.gail`).
 """
 
 from __future__ import annotations
@@ -172,3 +172,23 @@ class Discriminator(nn.Module):
     def forward(self, obs: torch.Tensor, action_deg: torch.Tensor, absorbing: torch.Tensor) -> torch.Tensor:
         extra = torch.cat([action_deg.reshape(-1, 1) / MAX_ADJUST_DEG, absorbing], dim=1)
         return self.head(self.trunk(obs, extra)).squeeze(-1)
+
+
+def build_actor(meta: dict) -> Actor:
+    """The actor network a ``policy.pt``'s ``meta`` describes (weights not loaded)."""
+    return Actor(meta["obs_dim"], meta["radar_size"], meta["action_type"])
+
+
+def save_policy(path, actor: Actor, meta: dict) -> None:
+    """``policy.pt`` at ``path``: the actor's weights and the ``meta`` that rebuilds it."""
+    torch.save({"state_dict": actor.state_dict(), "meta": meta}, path)
+
+
+def load_actor(model_dir) -> tuple[Actor, dict]:
+    """The trained actor in ``model_dir/policy.pt`` and its ``meta``."""
+    from pathlib import Path
+
+    blob = torch.load(Path(model_dir) / "policy.pt", map_location="cpu", weights_only=True)
+    actor = build_actor(blob["meta"])
+    actor.load_state_dict(blob["state_dict"])
+    return actor, blob["meta"]

@@ -19,9 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pipeline.usv.algorithms.registry import METHODS  # noqa: E402
 from pipeline.usv.evaluate import PAPER_EPISODES, PAPER_SUCCESS, paper_count, paper_verdict, wilson  # noqa: E402
 
-LABEL = {"gail": "IL", "trpo": "RL"}
+LABEL = {name: m.label for name, m in METHODS.items()}  # the study's names
 RULE_KEY = {"first_pass": "success_first_pass", "lenient": "success"}
 
 
@@ -42,13 +43,15 @@ def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str,
                           key=lambda r: r["seed"])
             k, n = _pooled(runs, main)
             lo, hi = wilson(k, n, level)
-            paper = PAPER_SUCCESS[setup][method]
-            verdict, p = paper_verdict(k, n, paper_count(paper), level=level)
+            paper = PAPER_SUCCESS.get(setup, {}).get(method)  # None: a method beyond the study
+            verdict, p = (paper_verdict(k, n, paper_count(paper), level=level) if paper is not None
+                          else ("beyond the study", float("nan")))
             row = {
                 "setup": setup, "method": method, "k": k, "n": n, "success": 100 * k / n, "ci_low": 100 * lo,
                 "ci_high": 100 * hi, "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
                 "lenient": 100 * np.divide(*_pooled(runs, RULE_KEY["lenient"])),
-                "paper": paper, "paper_k": paper_count(paper), "fisher_p": p, "verdict": verdict,
+                "paper": paper, "paper_k": paper_count(paper) if paper is not None else None, "fisher_p": p,
+                "verdict": verdict,
                 "min_pole_worst": float(min(min(r["min_pole"]) for r in runs)),
                 "collisions": int(sum(e == "collision" for r in runs for e in r["end"])),
             }
@@ -77,6 +80,10 @@ def qualitative_claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return claims
 
 
+def _paper(r: dict) -> str:
+    return "-" if r["paper"] is None else f"{r['paper']:.1f} ({r['paper_k']}/15)"
+
+
 def _ci(d: dict | None) -> str:
     return "-" if d is None else f"{d['success']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
 
@@ -89,7 +96,8 @@ def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level
     sets = evaluation.get("sets", {})
     ext, shf = sets.get("extended", {}), sets.get("shifted", {})
     lines = [
-        "# USV steering: GAIL (IL) vs. pure RL (TRPO)",
+        "# USV steering: GAIL (IL) vs. pure RL (TRPO), and behavioural cloning (BC, beyond the study)"
+        if "bc" in evaluation.get("methods", []) else "# USV steering: GAIL (IL) vs. pure RL (TRPO)",
         "",
         f"First-pass success (the vessel passes within 10 m of the goal on its first approach and never within "
         f"10 m of the pole) on the study's {evaluation['n_episodes']} validation starts, deterministic actions, "
@@ -109,7 +117,7 @@ def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level
     for r in rows:
         lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {_ci(r)} ({r['k']}/{r['n']}) | "
                      f"{', '.join(map(str, r['per_seed']))} | {r['lenient']:.1f} | {_ci(r.get('sampled'))} | "
-                     f"{_ci(r.get('extended'))} | {_ci(r.get('shifted'))} | {r['paper']:.1f} ({r['paper_k']}/15) | "
+                     f"{_ci(r.get('extended'))} | {_ci(r.get('shifted'))} | {_paper(r)} | "
                      f"{r['fisher_p']:.3f} | **{r['verdict']}** | {r['collisions']} | {r['min_pole_worst']:.1f} |")
     expert = evaluation["expert"]
     fp = expert.get("success_first_pass", expert["success"])
@@ -170,7 +178,7 @@ def table_csv(rows: list[dict[str, Any]]) -> str:
         w.writerow({**{k: r.get(k) for k in fields}, "per_seed": " ".join(map(str, r["per_seed"])),
                     **{k: f"{r[k]:.2f}" for k in ("success", "ci_low", "ci_high", "lenient", "min_pole_worst")},
                     **{k: (f"{r[k]['success']:.2f}" if k in r else "") for k in ("sampled", "extended", "shifted")},
-                    "fisher_p": f"{r['fisher_p']:.4f}"})
+                    "fisher_p": f"{r['fisher_p']:.4f}" if np.isfinite(r["fisher_p"]) else ""})
     return buf.getvalue()
 
 
@@ -182,7 +190,7 @@ def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str,
         key = f"{r['setup']}_{LABEL[r['method']]}"
         out[key] = {"success": round(r["success"], 2), "ci_low": round(r["ci_low"], 2),
                     "ci_high": round(r["ci_high"], 2), "lenient": round(r["lenient"], 2), "paper": r["paper"],
-                    "fisher_p": round(r["fisher_p"], 4), "verdict": r["verdict"],
+                    "fisher_p": round(r["fisher_p"], 4) if np.isfinite(r["fisher_p"]) else None, "verdict": r["verdict"],
                     **{part: round(r[part]["success"], 2) for part in ("sampled", "extended", "shifted") if part in r}}
     return out
 
@@ -240,6 +248,11 @@ PANELS = [  # (title, source, setup, success wanted)
     ("(e) IL gaussian-positional, failure", "gail", "gaussian_positional", False),
     ("(f) IL gaussian-radar, failure", "gail", "gaussian_radar", False),
 ]
+BC_PANELS = [  # beyond the study, when BC was trained: its first validation episode (either outcome)
+    ("(g) BC categorical-positional", "bc", "categorical_positional", None),
+    ("(h) BC categorical-radar", "bc", "categorical_radar", None),
+    ("(i) BC gaussian-radar", "bc", "gaussian_radar", None),
+]
 
 
 def _pick(evaluation, source, setup, success, exclude=frozenset()):
@@ -253,20 +266,22 @@ def _pick(evaluation, source, setup, success, exclude=frozenset()):
     for rec in recs:
         for i, s in enumerate(rec.get("success_first_pass", rec["success"])):
             key = (source, setup, rec.get("seed"), i)
-            if bool(s) == success and key not in exclude:
+            if (success is None or bool(s) == success) and key not in exclude:
                 return rec, i, key
     return None
 
 
 def plot_paths(evaluation: dict[str, Any], path) -> None:
-    """Six panels of example paths; blue circle start, green X goal, red triangle pole.
+    """Six panels of example paths (nine with BC); blue circle start, green X goal, red triangle pole.
 
     A failure panel whose setup never failed shows another setup's IL failure, one not already
     in an earlier panel, and says so in its title.
     """
-    fig, axes = plt.subplots(2, 3, figsize=(13, 8.5))
+    panels = PANELS + (BC_PANELS if "bc" in evaluation.get("methods", []) else [])
+    rows = len(panels) // 3
+    fig, axes = plt.subplots(rows, 3, figsize=(13, 4.25 * rows))
     shown = set()
-    for ax, (title, source, setup, success) in zip(axes.flat, PANELS):
+    for ax, (title, source, setup, success) in zip(axes.flat, panels):
         ax.set_title(title, fontsize=10)
         ax.set_aspect("equal")
         picked = _pick(evaluation, source, setup, success, shown)

@@ -68,7 +68,7 @@ def smoke_repo(tmp_path_factory):
 
 def test_scenes_and_experts_hold_numbers(smoke_repo):
     repo, _ = smoke_repo
-    from pipeline.params import load_params
+    from pipeline.common.params import load_params
 
     params = load_params(repo / "params.yaml")
     names = params["scenes"]["names"]
@@ -100,7 +100,7 @@ def test_reports_hold_numbers(smoke_repo):
 
     table = pd.read_csv(repo / "reports/table1.csv", index_col=0)
     assert table.loc["drl1", "mean"] == pytest.approx(100.0)
-    for sched in ("il1", "drl2", "il2", "drl1_il1", "il1_drl1", "random"):
+    for sched in ("il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1", "dagger2", "il1_dagger1", "random"):
         assert np.isfinite(table.loc[sched, "mean"]) and table.loc[sched, "mean"] > 0
     # the oracle walks shortest paths: far fewer steps than any learned or random policy
     assert table.loc["oracle", "mean"] < table.loc["random", "mean"]
@@ -122,7 +122,10 @@ def test_reports_hold_numbers(smoke_repo):
     assert "BC acc" in index and "held out" in index and "len/sp" in index and "learning_curves.png" in index
     # the evaluation-vs-training-time curves: every schedule, both probes, the random walk's level
     curves = pd.read_csv(repo / "reports/learning_curves.csv")
-    assert set(curves.schedule) == {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1"}
+    assert set(curves.schedule) == {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1", "dagger2",
+                                    "il1_dagger1"}
+    dagger = json.loads((repo / "models/il1_dagger1/seed0/phases.json").read_text())["phases"]
+    assert [p["algorithm"] for p in dagger] == ["bc", "dagger"] and 0.0 <= dagger[1]["final_accuracy"] <= 1.0
     assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
     assert (curves.random_walk > 1.0).all() and (curves.groupby(["schedule", "seed"]).seconds.max() > 0).all()
 

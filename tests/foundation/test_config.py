@@ -3,8 +3,8 @@
 import pytest
 import yaml
 
+from pipeline.common.params import ConfigError, choose, get, load_params
 from pipeline.config import CONF_DIR, ROOT, compose, dump, is_stale
-from pipeline.params import ConfigError, choose, get, load_params
 
 
 def test_committed_params_yaml_is_current():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pipeline.scenes.contract import KEYS, Scene, SceneError, read_scene, validate_scene, write_scene
-from pipeline.scenes.grid import make_grid_scene
+from pipeline.scenes.sources.grid import make_grid_scene
 
 
 @pytest.fixture

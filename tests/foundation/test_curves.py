@@ -3,7 +3,8 @@
 import numpy as np
 import pandas as pd
 
-from pipeline import report as rp
+from pipeline.nav import report as rp
+from pipeline.nav.figures import plot_curves_vs_time
 
 
 def _summary(schedule, seed, ratios):
@@ -23,12 +24,12 @@ def test_curves_data_rows_and_random_walk(tmp_path):
     row = d[(d.schedule == "il1") & (d.probe == "train") & (d.scene == "b") & (d.frames == 200)].iloc[0]
     assert row.ratio == 2.5 and row.random_walk == 41.0 and row.seconds == 4.0
     assert set(d[d.probe == "unseen"].scene) == {"mean"} and (d[d.probe == "unseen"].random_walk == 45.0).all()
-    rp.plot_curves_vs_time(d, ["drl1", "il1"], 500, tmp_path / "c.png")
+    plot_curves_vs_time(d, ["drl1", "il1"], 500, tmp_path / "c.png")
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_no_monitor_gives_empty_table_and_a_figure_that_says_so(tmp_path):
     d = rp.curves_data(pd.DataFrame([{"schedule": "drl1", "seed": 0, "train_quality": np.nan}]))
     assert len(d) == 0 and "ratio" in d.columns
-    rp.plot_curves_vs_time(d, ["drl1"], 500, tmp_path / "c.png")
+    plot_curves_vs_time(d, ["drl1"], 500, tmp_path / "c.png")
     assert (tmp_path / "c.png").stat().st_size > 1000

@@ -74,4 +74,4 @@ def test_every_stage_depends_on_its_import_closure():
 def test_closure_follows_function_level_imports():
     closure = import_closure("pipeline.stages.train")
     assert "pipeline/stages/train.py" in closure and "pipeline/nav/quality.py" in closure
-    assert "pipeline/stages/experts.py" in closure  # imported inside a function
+    assert "pipeline/scenes/experts.py" in closure  # imported inside a function

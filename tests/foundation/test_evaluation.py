@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.evaluation import check_compatible, run_episodes, run_episodes_loop
+from pipeline.nav.evaluation import check_compatible, run_episodes, run_episodes_loop
 from pipeline.nav.model import SiameseActorCritic
-from pipeline.scenes.grid import make_grid_scene
+from pipeline.scenes.sources.grid import make_grid_scene
 
 
 @pytest.fixture(scope="module")

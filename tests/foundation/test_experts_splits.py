@@ -3,10 +3,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pipeline.experts import compute_experts, summarise
+from pipeline.nav.splits import Split, make_split
 from pipeline.scenes.contract import SceneError
-from pipeline.scenes.grid import make_grid_scene
-from pipeline.splits import Split, make_split
+from pipeline.scenes.experts import compute_experts, summarise
+from pipeline.scenes.sources.grid import make_grid_scene
 
 
 @pytest.fixture

@@ -4,8 +4,8 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from pipeline.graph import all_pairs_distances, distances_to, optimal_action_mask, pack_mask, unpack_mask
-from pipeline.scenes.grid import make_grid_scene
+from pipeline.scenes.graph import all_pairs_distances, distances_to, optimal_action_mask, pack_mask, unpack_mask
+from pipeline.scenes.sources.grid import make_grid_scene
 
 # A hand-worked 5-state graph: 0 -> 1 -> 2 -> 3, 3 -> 0 by action 3, 4 only reachable from 2.
 HAND = np.array([

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.metrics import per_target, scene_stats, spl, summary, t_interval, table1
+from pipeline.nav.metrics import per_target, scene_stats, spl, summary, t_interval, table1
 
 
 def _records(schedule, seed, scene, per_target_steps, trials=2):

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.params import ConfigError
-from pipeline.scenes.grid import make_grid_scene
-from pipeline.splits import make_split
+from pipeline.common.params import ConfigError
+from pipeline.nav.splits import make_split
+from pipeline.scenes.sources.grid import make_grid_scene
 from pipeline.stages import evaluate, scenes
 
 GRID = {"source": "grid", "names": ["g"], "grid": {"seed": 0, "image_size": 8,
@@ -85,8 +85,8 @@ def test_reference_policies(tmp_path):
     ("schedule,seed,scene,target,start,steps,success,shortest\nx,0,a,1,2,-4,True,1\n", "column steps, row 2"),
 ])
 def test_a_malformed_episodes_csv_is_one_line_naming_file_column_and_row(tmp_path, content, message):
-    from pipeline.params import ConfigError
-    from pipeline.stages.report import read_episodes
+    from pipeline.common.params import ConfigError
+    from pipeline.nav.records import read_episodes
 
     path = tmp_path / "episodes.csv"
     path.write_text(content)

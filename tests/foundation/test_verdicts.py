@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.report import claims, close_verdict, verdict
+from pipeline.nav.report import claims, close_verdict, verdict
 
 
 def test_verdict_three_ways():
@@ -35,7 +35,7 @@ def test_claims_read_the_table():
 
 
 def test_novelty_is_the_nearest_training_target_by_hand():
-    from pipeline.report import novelty, novelty_data
+    from pipeline.nav.report import novelty, novelty_data
 
     # a line 0 - 1 - 2 - 3 - 4 with one-way 4 -> 0; training targets 0 and 4
     d = np.array([[0, 1, 2, 3, 4],

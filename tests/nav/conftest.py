@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.graph import all_pairs_distances
 from pipeline.scenes.contract import Scene
+from pipeline.scenes.graph import all_pairs_distances
 
 torch.set_num_threads(1)
 

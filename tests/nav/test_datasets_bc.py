@@ -3,11 +3,11 @@
 import numpy as np
 import torch
 
-from pipeline.graph import distances_to, optimal_action_mask, pack_mask
-from pipeline.nav.bc import BC, BCConfig, optimal_action_rate, optimal_set_loss
+from pipeline.nav.algorithms.bc import BC, BCConfig, optimal_action_rate, optimal_set_loss
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset, write_bc_dataset
 from pipeline.nav.env import NavScene, SceneSet
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask
 from tests.nav.conftest import corridor_scene, grid_scene
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.generalisation import generalisation_table, nearby_by_moves, with_caps
+from pipeline.nav.generalisation import generalisation_table, nearby_by_moves, with_caps
 
 
 def test_near_targets_are_moves_in_a_straight_line_with_the_same_heading():
@@ -34,9 +34,9 @@ def test_a_shorter_cap_truncates_the_same_episodes():
 def test_generalisation_records_on_tiny_scenes_carry_every_category_and_both_caps():
     import torch
 
-    from pipeline.generalisation import generalisation_records
+    from pipeline.nav.generalisation import generalisation_records
     from pipeline.nav.model import SiameseActorCritic
-    from pipeline.splits import make_split
+    from pipeline.nav.splits import make_split
     from tests.nav.conftest import grid_scene
 
     a, b = grid_scene(4, 4, name="a", seed=1), grid_scene(4, 4, name="b", seed=2)

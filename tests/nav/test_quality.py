@@ -7,11 +7,17 @@ import numpy as np
 import torch
 
 from pipeline.nav.model import SiameseActorCritic
-from pipeline.nav.quality import (AccuracyProbe, Monitor, MonitorConfig, ProbeScene, QualityProbe, summarise,
-                                  training_target_probe)
+from pipeline.nav.quality import (
+    AccuracyProbe,
+    Monitor,
+    MonitorConfig,
+    ProbeScene,
+    QualityProbe,
+    summarise,
+    training_target_probe,
+)
 from pipeline.nav.train import run_schedule
 from tests.nav.test_train import sched, tiny_cfg, tiny_setup
-
 
 
 def _forward_model(ss, action=0, scale=50.0):

@@ -6,12 +6,12 @@ import h5py
 import numpy as np
 import pytest
 
-from pipeline.graph import distances_to, optimal_action_mask, pack_mask
-from pipeline.io import write_json
+from pipeline.common.io import write_json
+from pipeline.common.params import ConfigError
 from pipeline.nav.datasets import read_bc_dataset
 from pipeline.nav.train import load_model
-from pipeline.params import ConfigError
 from pipeline.scenes.contract import write_scene
+from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask
 from pipeline.stages import datasets as datasets_stage
 from pipeline.stages import train as train_stage
 from tests.nav.conftest import corridor_scene, grid_scene

@@ -3,12 +3,12 @@
 import pytest
 import torch
 
-from pipeline.nav.a2c import A2CConfig
-from pipeline.nav.bc import BCConfig
+from pipeline.common.params import ConfigError
+from pipeline.nav.algorithms.a2c import A2CConfig
+from pipeline.nav.algorithms.bc import BCConfig
 from pipeline.nav.env import EnvConfig, NavScene, SceneSet
 from pipeline.nav.schedule import TrainConfig, parse_schedule, train_config
 from pipeline.nav.train import Interrupted, run_schedule
-from pipeline.params import ConfigError
 from tests.nav.conftest import corridor_scene, grid_scene
 from tests.nav.test_datasets_bc import dataset
 
@@ -90,7 +90,7 @@ def test_il_then_drl_starts_from_il_weights():
     il = run_schedule(sched([{"algorithm": "bc", "budget": {"frames": 160}}]), ss, data, tiny_cfg(), seed=5)
     both = sched([{"algorithm": "bc", "budget": {"frames": 160}}, {"algorithm": "drl", "budget": {"frames": 40}}])
     seen = {}
-    from pipeline.nav import a2c as a2c_mod
+    from pipeline.nav.algorithms import a2c as a2c_mod
 
     orig = a2c_mod.A2C.update
 
@@ -139,6 +139,43 @@ def test_resume_ignores_checkpoint_of_other_config(tmp_path):
     other = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2, resume_path=ck)
     plain = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=2)
     assert not other.resumed and same(weights(other.model), weights(plain.model))
+
+
+
+def _other_targets_setup():
+    g, c = grid_scene(dim=8), corridor_scene(dim=8, seed=1)
+    tg, tc = [0, 9, 21], [0, 4]  # one training target moved: what a changed `splits.seed` does
+    return SceneSet([NavScene.from_scene(g, tg), NavScene.from_scene(c, tc)]), [dataset(g, tg), dataset(c, tc)]
+
+
+@pytest.mark.parametrize("change", ["targets", "bc_data"])
+def test_resume_ignores_checkpoint_of_other_inputs(tmp_path, change):
+    """Same schedule, config and seed, other training targets (or other BC samples): the
+    checkpoint is not resumed, and the run equals one that never saw it."""
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "bc", "budget": {"frames": 160}}, {"algorithm": "drl", "budget": {"frames": 200}}])
+    cfg = tiny_cfg(checkpoint_every_updates=1)
+    ck = tmp_path / "resume.pt"
+    with pytest.raises(Interrupted):
+        run_schedule(s, ss, data, cfg, seed=3, resume_path=ck, interrupt_after_updates=3)
+    ss2, data2 = _other_targets_setup()
+    if change == "bc_data":
+        ss2 = ss
+    other = run_schedule(s, ss2, data2, cfg, seed=3, resume_path=ck)
+    plain = run_schedule(s, ss2, data2, cfg, seed=3)
+    assert not other.resumed and same(weights(other.model), weights(plain.model))
+
+
+@pytest.mark.parametrize("content", [b"", b"PK\x03\x04 truncated", b"not a checkpoint"])
+def test_unreadable_checkpoint_is_named_and_replaced(tmp_path, capsys, content):
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "drl", "budget": {"frames": 120}}])
+    ck = tmp_path / "resume.pt"
+    ck.write_bytes(content)
+    out = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=4, resume_path=ck)
+    plain = run_schedule(s, ss, data, tiny_cfg(checkpoint_every_updates=1), seed=4)
+    assert not out.resumed and same(weights(out.model), weights(plain.model))
+    assert f"{ck}: unreadable checkpoint" in capsys.readouterr().out
 
 
 _KILLED_RUN = """
@@ -217,3 +254,9 @@ def test_bfloat16_falls_back_to_float32_without_native_support(monkeypatch, caps
     assert tr.matmul_dtype_of("bfloat16") == torch.bfloat16
     with pytest.raises(ValueError, match="train.matmul_dtype: 'fp8'; valid: float32, bfloat16"):
         tr.matmul_dtype_of("fp8")
+
+
+def test_a_schedule_keeps_its_name_whatever_its_algorithms_are_called():
+    for algo in ("drl", "a2c", "bc", "il", "dagger"):
+        s = sched([{"algorithm": algo, "budget": {"frames": 10}}], name="my_schedule")
+        assert s.name == "my_schedule" and s.phases[0].algorithm in ("drl", "bc", "dagger")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from pipeline.graph import all_pairs_distances
-from pipeline.scenes import miniworld_source as ms
 from pipeline.scenes.contract import Scene, read_scene, write_scene
+from pipeline.scenes.graph import all_pairs_distances
 from pipeline.scenes.look import pick_views, render_scene_look
+from pipeline.scenes.sources import miniworld as ms
 
 torch.set_num_threads(1)
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.graph import all_pairs_distances
-from pipeline.scenes import miniworld_source as ms
 from pipeline.scenes.contract import Scene, validate_scene
+from pipeline.scenes.graph import all_pairs_distances
+from pipeline.scenes.sources import miniworld as ms
 
 torch.set_num_threads(1)
 

@@ -4,8 +4,20 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from pipeline.usv.env import (END_COLLISION, END_GOAL, EnvConfig, RewardConfig, SetupError, USVBatch, USVEnv,
-                              USVVecEnv, bin_to_degrees, degrees_to_bin, parse_setup, scenario_from_polar)
+from pipeline.usv.env import (
+    END_COLLISION,
+    END_GOAL,
+    EnvConfig,
+    RewardConfig,
+    SetupError,
+    USVBatch,
+    USVEnv,
+    USVVecEnv,
+    bin_to_degrees,
+    degrees_to_bin,
+    parse_setup,
+    scenario_from_polar,
+)
 
 
 @pytest.mark.parametrize("kind,action", [("radar", "gaussian"), ("positional", "categorical")])

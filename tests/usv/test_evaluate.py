@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from pipeline.usv.env import EnvConfig
-from pipeline.usv.evaluate import (extended_scenario, first_pass, paper_count, paper_verdict, rollout_paths,
-                                   validation_scenario, wilson)
+from pipeline.usv.evaluate import (
+    extended_scenario,
+    first_pass,
+    paper_count,
+    paper_verdict,
+    rollout_paths,
+    validation_scenario,
+    wilson,
+)
 
 
 def test_validation_starts_follow_the_protocol():

@@ -6,7 +6,7 @@ import pytest
 import torch
 from torch import nn
 
-from pipeline.usv import fisher, trpo
+from pipeline.usv.algorithms import fisher, trpo
 from pipeline.usv.env import SetupError
 from pipeline.usv.policy import Actor, PatchConv2d
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.usv import gail, trpo
+from pipeline.usv.algorithms import gail, trpo
 from pipeline.usv.env import END_BOUNDS, END_GOAL, END_NONE, SetupError
 from pipeline.usv.policy import Actor, Critic, Discriminator
 

@@ -7,9 +7,12 @@ import torch
 import yaml
 
 from pipeline import usv as usvlib
+from pipeline.common import layout
+from pipeline.common.params import ConfigError
 from pipeline.stages import usv_ablation, usv_demos, usv_evaluate, usv_report, usv_train
 from pipeline.usv.env import SetupError
 from pipeline.usv.expert import DemonstrationError
+from pipeline.usv.variants import merged, variant_config
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "usv"
 
@@ -42,10 +45,11 @@ def test_whole_usv_part_on_smoke_config(tmp_path):
     for setup in usv["setups"]:
         for method in usv["methods"]:
             res = usv_train.run(setup, method, 0, usv, tmp_path / "demos",
-                                usv_train.model_dir(tmp_path / "models", setup, method, 0), progress=False)
+                                layout.usv_model_dir(tmp_path / "models", setup, method, 0), progress=False)
             assert res["log"][-1]["steps"] == usv["train"]["total_steps"][method]
     ev = usv_evaluate.run(usv, tmp_path / "models", tmp_path / "evaluation.json")
-    assert len(ev["runs"]) == 8 and all(len(r["success"]) == 15 for r in ev["runs"])
+    assert len(ev["runs"]) == 4 * len(usv["methods"]) and all(len(r["success"]) == 15 for r in ev["runs"])
+    assert "bc" in usv["methods"]  # beyond the study, trained and validated like the others
     assert sum(ev["expert"]["success"]) == 15  # the scripted expert solves every validation start
     for r in ev["runs"]:
         assert len(r["sampled"]["success"]) == 15 and len(r["extended"]["success_first_pass"]) == 20
@@ -93,7 +97,7 @@ def test_bad_inputs_fail_before_training(tmp_path):
     with pytest.raises(SetupError, match="radar_size=5"):
         usv_train.run("gaussian_radar", "trpo", 0, bad, tmp_path)
     typo = {**usv, "trpo": {**usv["trpo"], "max_kll": 0.1}}
-    with pytest.raises(SetupError, match="usv.trpo: unknown option.*max_kll"):
+    with pytest.raises(ConfigError, match="usv.trpo: unknown key .max_kll"):
         usv_train.run("gaussian_radar", "trpo", 0, typo, tmp_path)
     # demonstrations recorded with a 16x16 radar, training asks for 20x20
     usv_demos.run(usv, tmp_path / "demos")
@@ -112,14 +116,14 @@ def test_bad_inputs_fail_before_training(tmp_path):
 
 def test_an_ablation_changes_only_what_it_names_and_refuses_misspellings():
     usv = smoke()
-    method, cfg = usv_ablation.variant_config(usv, "gail_outcome_absorbing")
+    method, cfg = variant_config(usv, "gail_outcome_absorbing")
     assert method == "gail" and cfg["gail"]["absorbing"] == "outcome"
     assert {k: v for k, v in cfg.items() if k != "gail"} == {k: v for k, v in usv.items() if k not in ("gail", "ablations")}
     assert cfg["gail"]["d_lr"] == usv["gail"]["d_lr"]
     with pytest.raises(SetupError, match="usv.gail.absorbng: unknown key"):
-        usv_ablation.merged(usv, {"gail": {"absorbng": "none"}})
+        merged(usv, {"gail": {"absorbng": "none"}})
     with pytest.raises(SetupError, match="no variant 'nope'"):
-        usv_ablation.variant_config(usv, "nope")
+        variant_config(usv, "nope")
     bad = dict(usv, ablations=dict(usv["ablations"], variants={"x": {"method": "ppo", "set": {}}}))
     with pytest.raises(SetupError, match="method: 'ppo'; valid: gail, trpo"):
-        usv_ablation.variant_config(bad, "x")
+        variant_config(bad, "x")

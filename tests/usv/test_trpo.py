@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.usv import fisher, trpo
+from pipeline.usv.algorithms import fisher, trpo
 from pipeline.usv.env import END_COLLISION, END_GOAL, END_NONE
 from pipeline.usv.policy import Actor
 

@@ -25,7 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.a2c import RMSPropConfig, make_optimizer, optimizer_step
+from pipeline.nav.algorithms.a2c import RMSPropConfig, make_optimizer, optimizer_step
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic

@@ -7,17 +7,16 @@ the file and the dotted key that was expected.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import yaml
 
+from pipeline.common.errors import ConfigError  # re-exported: callers import it from here
+
 PARAMS_FILE = Path("params.yaml")
-
-
-class ConfigError(ValueError):
-    """A configuration value is missing or invalid; the message names the key."""
 
 
 def load_params(path: str | os.PathLike = PARAMS_FILE) -> dict[str, Any]:
@@ -48,6 +47,31 @@ def reject_unknown_keys(given, valid, *, where: str) -> None:
     unknown = sorted(set(given) - set(valid))
     if unknown:
         raise ConfigError(f"{where}: unknown key '{unknown[0]}'; valid: {', '.join(sorted(valid))}")
+
+
+def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **overrides: Any) -> Any:
+    """``cls`` from the mapping ``data`` (a config section at ``where``): unknown keys refused by
+    name, values cast to the type of each field's default, nested dataclasses built the same way,
+    missing keys left at their defaults; ``overrides`` are set as given."""
+    data = dict(data or {})
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    reject_unknown_keys(data, fields, where=where)
+    kw = {}
+    for name, value in data.items():
+        default = fields[name].default
+        if dataclasses.is_dataclass(default):
+            kw[name] = build_dataclass(type(default), value, f"{where}.{name}")
+        elif isinstance(default, tuple):
+            kw[name] = tuple(value)
+        elif isinstance(default, bool):
+            kw[name] = bool(value)
+        elif isinstance(default, int) and not isinstance(default, bool):
+            kw[name] = int(value)
+        elif isinstance(default, float):
+            kw[name] = float(value)
+        else:
+            kw[name] = value
+    return cls(**kw, **overrides)
 
 
 def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:

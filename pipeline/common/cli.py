@@ -7,6 +7,8 @@ import os
 import sys
 from typing import Callable
 
+from pipeline.common.errors import PipelineError
+
 
 def set_threads(n: int | None = None) -> None:
     """Pin torch (and BLAS) to ``n`` threads; oversubscribing 2 cores was measured 15x slower."""
@@ -17,17 +19,14 @@ def set_threads(n: int | None = None) -> None:
 
 
 def cli(fn: Callable[..., int | None]) -> Callable[..., int]:
-    """Turn a stage's ``main`` into a CLI entry: a contract or config error becomes one line
+    """Turn a stage's ``main`` into a CLI entry: a :class:`PipelineError` (a bad setting or input) becomes one line
     on stderr and exit status 2, instead of a traceback; other exceptions propagate."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs) -> int:
-        from pipeline.params import ConfigError
-        from pipeline.scenes.contract import SceneError
-
         try:
             return int(fn(*args, **kwargs) or 0)
-        except (ConfigError, SceneError) as exc:
+        except PipelineError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
 
@@ -39,7 +38,7 @@ def scene_stage_args(doc: str | None, argv: list[str] | None, **extra: dict):
     (name -> add_argument keywords); returns ``(args, params)``."""
     import argparse
 
-    from pipeline.params import load_params
+    from pipeline.common.params import load_params
 
     parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", required=True)

@@ -1,4 +1,4 @@
-"""Generative Adversarial Imitation Learning (Ho & Ermon 2016) on top of :mod:`pipeline.usv.trpo`.
+"""Generative Adversarial Imitation Learning (Ho & Ermon 2016) on top of :mod:`pipeline.usv.algorithms.trpo`.
 
 Each iteration: collect a TRPO batch; train the discriminator ``D(x, u)`` (probability that the
 pair is the expert's) by binary cross-entropy, expert pairs labelled 1 and policy pairs 0; replace
@@ -45,7 +45,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from pipeline.usv import trpo
+from pipeline.usv.algorithms import trpo
 from pipeline.usv.env import END_GOAL, SetupError, bin_to_degrees, degrees_to_bin
 from pipeline.usv.policy import Discriminator
 
@@ -55,7 +55,7 @@ ABSORBING = ("single", "outcome", "none")
 
 @dataclasses.dataclass(frozen=True)
 class GAILConfig:
-    """GAIL hyperparameters (the policy step uses :class:`pipeline.usv.trpo.TRPOConfig`)."""
+    """GAIL hyperparameters (the policy step uses :class:`pipeline.usv.algorithms.trpo.TRPOConfig`)."""
 
     reward_form: str = "positive"  # see the module docstring
     d_lr: float = 3e-4  # discriminator Adam learning rate

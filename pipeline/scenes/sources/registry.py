@@ -12,10 +12,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from pipeline.graph import all_pairs_distances
-from pipeline.params import ConfigError
+from pipeline.common.params import ConfigError
+from pipeline.common.seeding import derive_seed
 from pipeline.scenes.contract import Scene, read_scene
-from pipeline.seeding import derive_seed
+from pipeline.scenes.graph import all_pairs_distances
 
 
 def _encode(observation: np.ndarray, encoder_cfg: Mapping[str, Any], progress: bool) -> tuple[np.ndarray, dict]:
@@ -57,7 +57,7 @@ def build_thor(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
 
 
 def build_grid(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
-    from pipeline.scenes.grid import enumerate_grid, grid_layout
+    from pipeline.scenes.sources.grid import enumerate_grid, grid_layout
 
     grid = cfg["grid"]
     specs = grid["specs"]
@@ -73,7 +73,7 @@ def build_grid(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
 
 
 def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
-    from pipeline.scenes import miniworld_source as mw
+    from pipeline.scenes.sources import miniworld as mw
 
     if name not in mw.SCENE_SPECS:
         raise ConfigError(f"scenes.source = miniworld has no scene '{name}'; valid: {', '.join(sorted(mw.SCENE_SPECS))}")

@@ -6,12 +6,14 @@ Pure functions from DataFrames to DataFrames, text and figures; the report stage
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from pipeline.metrics import STAT_LABELS, STATS, normalised, per_target
+from pipeline.common.params import get
+from pipeline.nav.algorithms.registry import ALGORITHMS
+from pipeline.nav.metrics import STAT_LABELS, STATS, normalised, per_target
 
 # The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
 STUDY_TABLE1 = {
@@ -23,7 +25,9 @@ STUDY_TABLE1 = {
     "il1_drl1": (93.2, 80.6, 112.8, 99.2),
 }
 LABELS = {"drl1": "DRL 1", "il1": "IL 1", "drl2": "DRL 2", "il2": "IL 2", "drl1_il1": "DRL 1 + IL 1",
-          "il1_drl1": "IL 1 + DRL 1", "random": "random policy", "oracle": "shortest path (oracle)"}
+          "il1_drl1": "IL 1 + DRL 1", "dagger1": "DAgger 1 (beyond the study)", "dagger2": "DAgger 2 (beyond the study)",
+          "il1_dagger1": "IL 1 + DAgger 1 (beyond the study)", "random": "random policy",
+          "oracle": "shortest path (oracle)"}
 REFERENCES = ("random", "oracle")
 
 
@@ -82,38 +86,6 @@ def figure4_data(records: pd.DataFrame, baseline: str = "drl1", *, interval: str
     return pd.DataFrame(rows)
 
 
-def plot_figure4(data: pd.DataFrame, order: Sequence[str], path, interval: str = "95% interval") -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    scenes = sorted(data.scene.unique())
-    scheds = [s for s in order if s in set(data.schedule)]
-    fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(scenes)), 4.5))
-    width = 0.8 / max(1, len(scheds))
-    colours = plt.get_cmap("tab10")
-    for i, sched in enumerate(scheds):
-        d = data[data.schedule == sched].set_index("scene").reindex(scenes)
-        x = np.arange(len(scenes)) + (i - (len(scheds) - 1) / 2) * width
-        y = d["norm_avg_steps"].to_numpy()
-        err = np.nan_to_num(np.vstack([y - d["lo"].to_numpy(), d["hi"].to_numpy() - y]))  # no interval: no whisker
-        colour = "tab:red" if sched == "il2" else colours(i % 10)
-        ax.bar(x, y, width, yerr=err, capsize=2, label=label(sched), color=colour, alpha=0.9)
-        for xi, yi, f in zip(x, y, d["failed_pairs"].to_numpy()):
-            if f > 0:
-                ax.text(xi, yi, "x" * int(np.ceil(f)), ha="center", va="bottom", fontsize=7, color="black")
-    ax.axhline(100, color="grey", lw=0.8, ls="--")
-    ax.set_xticks(np.arange(len(scenes)), scenes, rotation=15)
-    ax.set_ylabel("average steps, DRL 1 = 100")
-    ax.set_title(f"Target generalisation: unseen targets (bars: mean over seeds, whiskers: {interval}; "
-                 "x = failed target pair)", fontsize=8, wrap=True)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
 # -- generalisation against novelty -----------------------------------------------------------
 def novelty(distance: np.ndarray, train_targets: Sequence[int], eval_targets: Sequence[int]) -> dict[int, int]:
     """For every evaluation target, the steps from the nearest training target to it
@@ -132,35 +104,6 @@ def novelty_data(records: pd.DataFrame, novelty_table: pd.DataFrame) -> pd.DataF
     per["ratio"] = per["steps"] / per["shortest"].clip(lower=1.0)
     keys = [k for k in ("seed", "scene", "target") if k in novelty_table.columns]
     return per.merge(novelty_table, on=keys, how="left", validate="many_to_one")
-
-
-def plot_novelty(data: pd.DataFrame, order: Sequence[str], path) -> None:
-    """Mean episode length / shortest path on each unseen target against its distance from the
-    nearest training target, per schedule: does a method generalise or only memorise?"""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    scheds = [s for s in order if s in set(data.schedule)]
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    colours = plt.get_cmap("tab10")
-    for i, sched in enumerate(scheds):
-        d = data[(data.schedule == sched) & (data.novelty >= 0)]
-        jitter = (i - (len(scheds) - 1) / 2) * 0.08
-        ax.scatter(d.novelty + jitter, d.ratio, s=8, alpha=0.35, color=colours(i % 10))
-        m = d.groupby("novelty")["ratio"].mean()
-        ax.plot(m.index + jitter, m.to_numpy(), "-o", ms=3, lw=1.2, color=colours(i % 10), label=label(sched))
-    ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
-    ax.set_yscale("log")
-    ax.set_xlabel("steps from the nearest training target to the unseen target")
-    ax.set_ylabel("mean length / shortest path")
-    ax.set_title("Generalisation against novelty (dots: one target and seed; lines: mean per distance)", fontsize=9)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def novelty_markdown(data: pd.DataFrame, order: Sequence[str]) -> str:
@@ -257,7 +200,7 @@ def claims_markdown(rows: Sequence[Mapping[str, str]]) -> str:
 def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
     """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs (mean over
     seeds, with the range across seeds)."""
-    from pipeline.metrics import summary
+    from pipeline.nav.metrics import summary
 
     s = summary(records)
     lines = ["| schedule | average steps | success rate | SPL | failed target pairs |", "|---|---|---|---|---|"]
@@ -300,55 +243,117 @@ def curves_data(summaries: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=cols)
 
 
-def plot_curves_vs_time(data: pd.DataFrame, order: Sequence[str], cap: int, path) -> None:
-    """The study's question "does IL need less training time?" as a picture: mean episode length /
-    shortest path on training and unseen targets against training seconds, mean over seeds, one
-    column per scene plus the mean; the random walk (same episodes and cap) and the shortest path
-    as lines."""
-    import matplotlib
+READINGS = {"cap": "a failed trial counts at the step cap (as the study most likely counted)",
+            "successes": "over successful trials only (read beside the failed trials)"}
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    if not len(data):  # no monitor ran (train.monitor.points = 0): say so instead of a blank file
-        fig, ax = plt.subplots(figsize=(6, 2))
-        ax.axis("off")
-        ax.text(0.5, 0.5, "no training measurements (train.monitor.points = 0)", ha="center", va="center")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        return
-    scenes = [s for s in sorted(data.scene.unique()) if s != "mean"] + ["mean"]
-    fig, axes = plt.subplots(len(CURVE_PROBES), len(scenes), figsize=(2.6 * len(scenes), 2.3 * len(CURVE_PROBES) + 0.8),
-                             squeeze=False, sharex=True)
-    colours = dict(zip(order, plt.get_cmap("tab10").colors))
-    for r, (probe, title) in enumerate(CURVE_PROBES):
-        for c, scene in enumerate(scenes):
-            ax = axes[r][c]
-            sub = data[(data.probe == probe) & (data.scene == scene)]
-            for sched in order:
-                d = sub[sub.schedule == sched]
-                if not len(d):
-                    continue
-                # seeds share the monitoring points' frames; their seconds differ a little: average both
-                g = d.groupby("frames").agg(seconds=("seconds", "mean"), ratio=("ratio", "mean")).reset_index()
-                ax.plot(g.seconds, g.ratio, color=colours.get(sched), lw=1.2, label=label(sched))
-            rw = sub.random_walk.mean() if len(sub) else np.nan
-            if np.isfinite(rw):
-                ax.axhline(rw, color="grey", ls="--", lw=1, label="random walk")
-            ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
-            ax.set_yscale("log")
-            ax.grid(alpha=0.3, which="both")
-            if r == 0:
-                ax.set_title(scene if scene != "mean" else "mean over scenes", fontsize=9)
-            if c == 0:
-                ax.set_ylabel(f"{title}\nlength / shortest", fontsize=8)
-            if r == len(CURVE_PROBES) - 1:
-                ax.set_xlabel("training seconds", fontsize=8)
-            ax.tick_params(labelsize=7)
-    handles, labels_ = axes[0][-1].get_legend_handles_labels()
-    fig.legend(handles, labels_, loc="lower center", ncol=min(len(labels_), 8), fontsize=8)
-    fig.suptitle(f"Stochastic policy during training: mean episode length / shortest path (cap {cap} steps, "
-                 f"a failure counts at the cap; mean over seeds)", fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
+                 has_curves: bool = False, nov_md: str = "") -> str:
+    schedules = list(get(params, "train.schedule_names"))
+    seeds = [int(s) for s in get(params, "train.seeds")]
+    lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
+    lines += ["Generated by `dvc repro` from stage outputs only; every number below is recomputed from "
+              "`evaluations/` and `data/scenes/`.", ""]
+    lines += ["## What was run", ""]
+    src = ", ".join(sorted(set(facts.source)))
+    enc = ", ".join(sorted(set(facts.encoder)))
+    lines += [f"- scene source: **{src}**; encoder: **{enc}** (D = {', '.join(map(str, sorted(set(facts.feature_dim))))})"]
+    if "miniworld" in src:
+        lines += ["- the scenes are MiniWorld stand-ins named after the study's AI2-THOR scenes, not the THOR scenes "
+                  "themselves; the features are EfficientNet-Lite0 ImageNet features, not ResNet-50"]
+    lines += [f"- seeds: {seeds}; evaluation: {get(params, 'splits.num_eval_targets')} unseen targets per scene x "
+              f"{get(params, 'splits.num_starts')} starts, stochastic policy, cap {get(params, 'evaluation.max_steps')} steps",
+              _unit_line(params, phases), ""]
+    lines += ["| scene | states | D | build (s) |", "|---|---|---|---|"]
+    lines += [f"| {r.scene} | {r.states} | {r.feature_dim} | {r.build_seconds:.1f} |" for r in facts.itertuples()]
+    lines += ["", "### Schedules and training wall time", ""]
+    lines += ["| schedule | phases | wall time per phase, mean over seeds (s) | end of each phase, mean over seeds |",
+              "|---|---|---|---|"]
+    for sched in schedules:
+        spec = get(params, f"schedules.{sched}")
+        ph = phases[phases.schedule == sched] if len(phases) else phases
+        walls = ph.groupby("phase")["wall_seconds"].mean().round(1).tolist() if len(ph) and "wall_seconds" in ph else []
+        desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" for p in spec["phases"])
+        lines.append(f"| {label(sched)} | {desc} | {walls} | {_phase_ends(ph)} |")
+    cap = get(params, "train.monitor.max_steps")
+    lines += ["", "End of each phase, measured by the training monitor on fixed episodes and samples: `len/sp` is "
+              "the stochastic policy's mean episode length over the mean shortest path to the *training* targets "
+              f"(cap {cap} steps, a failure counts at the cap), `unseen` the same to the unseen evaluation targets; "
+              "BC accuracy is the share of samples whose most likely action is optimal, on the training targets' "
+              "samples and on the unseen targets' samples (held out)."]
+    if has_curves:
+        lines += ["", "### Evaluation versus training time", "",
+                  "The study's claim that IL needs less training time, as curves: the monitor's measurements "
+                  "during every phase against training seconds (monitoring time excluded).", "",
+                  "![evaluation vs training time](learning_curves.png)"]
+    if len(ev):
+        lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
+                  f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
+    lines += ["", "## Table 1", "", "Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same "
+              "seed = 100, then averaged over scenes; the study's value beside each cell; the interval method is "
+              "named under each table.", "",
+              t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", claims_markdown(claims),
+              "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
+              "## Absolute numbers", "", abs_md]
+    if nov_md:
+        lines += ["## Generalisation against novelty", "",
+                  "Each unseen target's distance from the nearest training target of its scene (steps from that "
+                  "training target to it), against the mean episode length over the mean shortest path on it "
+                  "(failures at the cap). A method that generalises stays flat; one that memorises rises with "
+                  "the distance. Cells: mean ratio (number of target-seed pairs); rho: Spearman's rank "
+                  "correlation of distance and ratio.", "", nov_md, "![novelty](novelty.png)", ""]
+    if has_gen:
+        lines += ["## Re-implementation study: generalisation of the DRL model", "",
+                  f"Model: `{get(params, 'generalisation.schedule')}`; episodes run to {get(params, 'generalisation.max_steps')} "
+                  f"steps, also scored at {', '.join(map(str, get(params, 'generalisation').get('short_caps', [])))} "
+                  "(`*_<cap>` columns); near targets are 1 and 2 moves (0.5 m, 1 m) from a trained target, same heading; "
+                  "`other_scene` is another scene's head on a trained scene.",
+                  "", gen_md, "![generalisation](generalisation.png)", ""]
+        if has_traces:
+            lines += ["![trajectories](trajectories.png)", ""]
+    lines += ["## Scenes", ""]
+    lines += [f"- {n}: [map](scenes/{n}/{n}_map.png), [views](scenes/{n}/{n}_views.png)" for n in facts.scene]
+    lines += ["", f"_Report built in {report_s:.1f} s._", ""]
+    return "\n".join(lines)
+
+
+def _phase_ends(ph: pd.DataFrame) -> str:
+    parts = []
+    for i, grp in ph.groupby("phase") if len(ph) else []:
+        def mean(key: str) -> float:
+            return float(grp[key].mean()) if key in grp and grp[key].notna().any() else float("nan")
+
+        bits = []
+        if np.isfinite(mean("final_length_ratio")):
+            bits.append(f"len/sp {mean('final_length_ratio'):.2f} (unseen {mean('final_unseen_length_ratio'):.2f})")
+        if np.isfinite(mean("final_accuracy")):
+            acc = f"BC acc {mean('final_accuracy'):.1%}"
+            if np.isfinite(mean("final_heldout_accuracy")):
+                acc += f" (held out {mean('final_heldout_accuracy'):.1%})"
+            bits.append(acc)
+        parts.append(f"{i + 1}: " + ", ".join(bits) if bits else f"{i + 1}: -")
+    return "; ".join(parts) or "-"
+
+
+def _unit_line(params: Mapping[str, Any], phases: pd.DataFrame) -> str:
+    """What one budget unit is here, in frames, updates and measured seconds, beside the study's hour."""
+    fpu = int(get(params, "train.frames_per_unit"))
+    spu = get(params, "train.samples_per_unit") or fpu
+
+    def measured(algorithm: str) -> str:
+        if not len(phases) or "budget_frames" not in phases:
+            return ""
+        ph = phases[(phases.algorithm == algorithm) & (phases.budget_frames == (fpu if ALGORITHMS[algorithm].unit == "frames" else spu))]
+        if not len(ph):
+            return ""
+        return f", {ph.updates.mean():,.0f} updates, {ph.wall_seconds.mean():,.0f} s on this machine (mean of {len(ph)} phases)"
+
+    return (f"- one budget unit (the study: one hour of training on a GPU): DRL {fpu:,} frames{measured('drl')}; "
+            f"IL {int(spu):,} samples{measured('bc')}")
+
+
+def _budget(phase: Mapping[str, Any]) -> str:
+    b = phase.get("budget", {})
+    if not isinstance(b, dict):
+        return str(b)
+    return ", ".join(f"{v} {k[:-1] if v == 1 and k.endswith('s') else k}" for k, v in b.items())

@@ -12,11 +12,15 @@ one, and a mismatch is refused.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
+import h5py
 import numpy as np
 
-from pipeline.graph import distances_to, optimal_action_mask, pack_mask, unpack_mask
+from pipeline.common.io import atomic_path
 from pipeline.scenes.contract import Scene, SceneError
+from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask, unpack_mask
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,3 +103,21 @@ def summarise(table: ExpertTable) -> dict[str, float | int]:
         "mean_optimal_actions": float(sizes.mean()) if sizes.size else 0.0,
         "states_with_tied_actions": float((sizes > 1).mean()) if sizes.size else 0.0,
     }
+
+
+def write_table(path: Path, table: ExpertTable, attrs: dict[str, Any]) -> None:
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as fh:
+            fh.create_dataset("targets", data=table.targets)
+            fh.create_dataset("distance", data=table.distance, compression="gzip")
+            fh.create_dataset("optimal_actions", data=table.optimal_actions, compression="gzip")
+            for k, v in attrs.items():
+                fh.attrs[k] = v
+
+
+
+def read_table(path: Path) -> ExpertTable:
+    """Read an expert table written by this stage."""
+    with h5py.File(path, "r") as fh:
+        return ExpertTable(targets=fh["targets"][()].astype(np.int64), distance=fh["distance"][()].astype(np.int32),
+                           optimal_actions=fh["optimal_actions"][()].astype(np.uint8))

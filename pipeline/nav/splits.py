@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from pipeline.graph import distances_to
+from pipeline.scenes.graph import distances_to
 
 
 @dataclass(frozen=True)

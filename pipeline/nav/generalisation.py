@@ -26,11 +26,12 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline.evaluation import run_episodes
-from pipeline.graph import distances_to
+from pipeline.common.seeding import derive_seed
+from pipeline.nav.evaluation import run_episodes
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene
-from pipeline.splits import Split
+from pipeline.scenes.graph import distances_to
 
 GOAL_REWARD, STEP_REWARD = 10.0, -0.01
 GRID_STEP = 0.5  # m, one forward move on the scene grid (the contract's 0.5 m grid)
@@ -138,3 +139,26 @@ def generalisation_table(records: pd.DataFrame) -> pd.DataFrame:
         avg_return=("return", "mean"), initial_distance=("initial_distance", "mean"),
         final_distance=("final_distance", "mean"))
     return g.reindex([o for o in CATEGORIES if o in g.index])
+
+
+def traces(model, scenes, count: int, max_steps: int, seed: int) -> list[dict]:
+    """Up to ``count`` trajectories per scene, to a trained target, from its farthest start."""
+    from pipeline.scenes.graph import distances_to
+
+    out = []
+    for scene, split in scenes:
+        head = model.scene_names.index(scene.name)
+        rng = np.random.default_rng(derive_seed(seed, scene.name, "traces"))
+        targets = rng.choice(np.asarray(split.train_targets), size=min(count, len(split.train_targets)), replace=False)
+        d = distances_to(scene.graph, targets)
+        starts = np.array([int(np.argmax(row)) for row in d])
+        trace: list = []
+        batch = run_episodes(model, head, scene.features(0), scene.graph, targets, starts, max_steps=max_steps,
+                             generator=torch.Generator().manual_seed(seed), trace=trace)
+        path = np.stack([starts] + trace, axis=1) if trace else starts[:, None]
+        for i in range(len(targets)):
+            steps = int(batch.steps[i])
+            out.append({"scene": scene.name, "target": int(targets[i]), "start": int(starts[i]),
+                        "success": bool(batch.success[i]), "steps": steps,
+                        "shortest": int(d[i, starts[i]]), "path": path[i, : steps + 1].tolist()})
+    return out

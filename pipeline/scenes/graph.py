@@ -107,3 +107,19 @@ def pack_mask(mask: np.ndarray) -> np.ndarray:
 def unpack_mask(bits: np.ndarray, num_actions: int = 4) -> np.ndarray:
     """Inverse of :func:`pack_mask`."""
     return ((bits[..., None] >> np.arange(num_actions, dtype=np.uint8)) & 1).astype(bool)
+
+
+def is_connected(nodes, neighbours) -> bool:
+    """True if every node of the (non-empty) collection ``nodes`` is reachable from any one of
+    them through ``neighbours(node)`` (an iterable of nodes; ones outside ``nodes`` are skipped)."""
+    nodes = set(nodes)
+    if not nodes:
+        return False
+    start = next(iter(nodes))
+    seen, stack = {start}, [start]
+    while stack:
+        for n in neighbours(stack.pop()):
+            if n in nodes and n not in seen:
+                seen.add(n)
+                stack.append(n)
+    return len(seen) == len(nodes)

@@ -2,12 +2,12 @@
 
 One iteration: collect ``n_envs x n_steps`` transitions; GAE(gamma, lambda) advantages; the
 natural-gradient direction ``s = F^-1 g`` by conjugate gradient on Fisher-vector products (the
-Hessian of the mean KL; :mod:`pipeline.usv.fisher`); the largest step ``beta s`` with
+Hessian of the mean KL; :mod:`pipeline.usv.algorithms.fisher`); the largest step ``beta s`` with
 ``1/2 beta^2 s^T F s = max_kl``; a backtracking line search that accepts the first candidate with a
 positive surrogate improvement and mean KL <= max_kl and otherwise restores the old parameters.
 The critic is fitted by Adam on the lambda-returns.
 
-Ends of episodes (see also :mod:`pipeline.usv.gail`): a *truncated* episode (step cap) did not
+Ends of episodes (see also :mod:`pipeline.usv.algorithms.gail`): a *truncated* episode (step cap) did not
 end in the MDP, so its last transition bootstraps with ``V(s_T)`` of the true last state. A
 *terminated* one entered an absorbing state whose value is ``r_abs / (1 - gamma)``: ``r_abs`` is
 a per-step reward paid for ever after. For the hand-made reward ``r <= 0`` everywhere, so the goal
@@ -24,8 +24,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from pipeline.usv.algorithms.fisher import FISHER_FORMS, flat, natural_direction
 from pipeline.usv.env import END_GOAL, END_NONE, SetupError
-from pipeline.usv.fisher import FISHER_FORMS, flat, natural_direction
 
 
 @dataclasses.dataclass(frozen=True)

@@ -18,12 +18,15 @@ leaves the agent where it is; an episode ends on the step that enters the target
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 import torch
 
 from pipeline.nav.model import HISTORY, SiameseActorCritic
+from pipeline.nav.splits import Split
+from pipeline.scenes.contract import Scene, read_scene
 
 
 @dataclass(frozen=True)
@@ -223,3 +226,32 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
         out["final"].append(state)
     return EpisodeBatch(np.asarray(targets), np.asarray(starts), np.asarray(out["steps"]),
                         np.asarray(out["success"]), np.asarray(out["final"]))
+
+
+REFERENCE_POLICIES = ("random", "oracle")
+
+
+
+def oracle_episodes(targets: np.ndarray, starts: np.ndarray, shortest: np.ndarray) -> EpisodeBatch:
+    """The shortest-path policy: ``shortest`` steps, always successful where reachable."""
+    return EpisodeBatch(targets, starts, shortest.astype(np.int64), shortest >= 0,
+                        np.where(shortest >= 0, targets, starts))
+
+
+
+def episodes_for(split: Split) -> tuple[np.ndarray, np.ndarray]:
+    targets = np.concatenate([[t] * len(split.eval_starts[str(t)]) for t in split.eval_targets]).astype(np.int64)
+    starts = np.concatenate([split.eval_starts[str(t)] for t in split.eval_targets]).astype(np.int64)
+    return targets, starts
+
+
+
+def load_scenes(names: Sequence[str], scene_dir: Path, split_dir: Path) -> list[tuple[Scene, Split]]:
+    import json
+
+    out = []
+    for name in names:
+        scene = read_scene(scene_dir / f"{name}.h5", load_observation=False, check_distances=False)
+        split = Split.from_dict(json.loads((split_dir / f"{name}.json").read_text()))
+        out.append((scene, split))
+    return out

@@ -59,6 +59,8 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.scenes.graph import is_connected
+
 CELL = 0.5  # metres per grid cell (the THOR grid)
 AGENT_RADIUS = 0.2  # metres; collision disc used to decide free cells and moves
 HEADINGS = (0, 90, 180, 270)
@@ -360,19 +362,11 @@ def _shared_edges(a: RoomRect, b: RoomRect) -> list[tuple[str, float, int, int]]
 def _connected(cells: set[tuple[int, int]], passable: set[tuple[tuple[int, int], tuple[int, int]]]) -> bool:
     """True if ``cells`` form one 4-connected component, where a step between cells in
     different rooms must be in ``passable`` (the doorway pairs)."""
-    if not cells:
-        return False
-    start = next(iter(cells))
-    seen = {start}
-    stack = [start]
-    while stack:
-        c = stack.pop()
-        for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            n = (c[0] + dx, c[1] + dy)
-            if n in cells and n not in seen and ((c, n) in passable):
-                seen.add(n)
-                stack.append(n)
-    return len(seen) == len(cells)
+    def neighbours(c):
+        steps = ((c[0] + dx, c[1] + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)))
+        return [n for n in steps if (c, n) in passable]
+
+    return is_connected(cells, neighbours)
 
 
 def build_layout(spec: SceneSpec, rng: np.random.Generator, *, max_tries: int = 2000) -> Layout:

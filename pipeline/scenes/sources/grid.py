@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.graph import all_pairs_distances
 from pipeline.scenes.contract import Scene
+from pipeline.scenes.graph import all_pairs_distances, is_connected
 
 CELL = 0.5
 HEADING_VECTORS = {0: (0, 1), 90: (1, 0), 180: (0, -1), 270: (-1, 0)}
@@ -41,18 +41,11 @@ def grid_layout(width: int, height: int, obstacle_fraction: float, rng: np.rando
 
 
 def _connected(free: np.ndarray) -> bool:
-    start = tuple(np.argwhere(free)[0])
-    seen = np.zeros_like(free)
-    stack = [start]
-    seen[start] = True
-    while stack:
-        r, c = stack.pop()
-        for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            rr, cc = r + dr, c + dc
-            if 0 <= rr < free.shape[0] and 0 <= cc < free.shape[1] and free[rr, cc] and not seen[rr, cc]:
-                seen[rr, cc] = True
-                stack.append((rr, cc))
-    return bool(seen.sum() == free.sum())
+    def neighbours(cell):
+        r, c = cell
+        return [(r + dr, c + dc) for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+
+    return is_connected(map(tuple, np.argwhere(free)), neighbours)
 
 
 def grid_graph(free: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

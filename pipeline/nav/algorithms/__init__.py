@@ -1,0 +1,1 @@
+"""Navigation training algorithms: advantage actor-critic (`a2c`) and behavioural cloning (`bc`)."""

@@ -1,0 +1,180 @@
+"""The navigation report's figures: Figure 4, novelty, evaluation versus training time, the
+generalisation study and example trajectories. Each takes tables the report built and a path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from pipeline.nav.report import CURVE_PROBES, label
+
+
+def plot_trajectories(traces: list[dict], scene_dir: Path, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = sorted({t["scene"] for t in traces})
+    fig, axes = plt.subplots(1, max(1, len(scenes)), figsize=(3.2 * max(1, len(scenes)), 3.4), squeeze=False)
+    for ax, name in zip(axes[0], scenes):
+        with h5py.File(scene_dir / f"{name}.h5", "r") as fh:
+            loc = fh["location"][()]
+        ax.scatter(loc[:, 0], loc[:, 1], s=6, c="lightgrey")
+        for i, t in enumerate(tr for tr in traces if tr["scene"] == name):
+            p = loc[np.asarray(t["path"])]
+            jitter = 0.04 * (i - 0.5)
+            ax.plot(p[:, 0] + jitter, p[:, 1] + jitter, lw=1.2,
+                    label=f"{'reached' if t['success'] else 'failed'}: {t['steps']} steps (shortest {t['shortest']})")
+            ax.scatter(*loc[t["start"]], c="tab:blue", s=30, zorder=3)
+            ax.scatter(*loc[t["target"]], c="tab:green", marker="*", s=80, zorder=3)
+        ax.set_title(name, fontsize=9)
+        ax.set_aspect("equal")
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.05))
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle("DRL trajectories to trained targets (blue: start, green star: target)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+
+def plot_generalisation(records: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    table = records.groupby(["seed", "category"]).agg(success=("success", "mean"), length=("length", "mean"))
+    order = [c for c in ["trained", "near_1", "near_2", "other_scene"] if c in table.index.get_level_values(1)]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, col, title in [(axes[0], "success", "success rate"), (axes[1], "length", "average episode length")]:
+        per = table[col].unstack("category")[order]
+        ax.bar(order, per.mean(), yerr=[per.mean() - per.min(), per.max() - per.mean()], capsize=3,
+               color=["tab:green", "tab:orange", "tab:red", "tab:grey"][: len(order)])
+        ax.set_title(f"{title} (bars: mean over seeds, whiskers: range)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_figure4(data: pd.DataFrame, order: Sequence[str], path, interval: str = "95% interval") -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = sorted(data.scene.unique())
+    scheds = [s for s in order if s in set(data.schedule)]
+    fig, ax = plt.subplots(figsize=(max(8, 1.6 * len(scenes)), 4.5))
+    width = 0.8 / max(1, len(scheds))
+    colours = plt.get_cmap("tab10")
+    for i, sched in enumerate(scheds):
+        d = data[data.schedule == sched].set_index("scene").reindex(scenes)
+        x = np.arange(len(scenes)) + (i - (len(scheds) - 1) / 2) * width
+        y = d["norm_avg_steps"].to_numpy()
+        err = np.nan_to_num(np.vstack([y - d["lo"].to_numpy(), d["hi"].to_numpy() - y]))  # no interval: no whisker
+        colour = "tab:red" if sched == "il2" else colours(i % 10)
+        ax.bar(x, y, width, yerr=err, capsize=2, label=label(sched), color=colour, alpha=0.9)
+        for xi, yi, f in zip(x, y, d["failed_pairs"].to_numpy()):
+            if f > 0:
+                ax.text(xi, yi, "x" * int(np.ceil(f)), ha="center", va="bottom", fontsize=7, color="black")
+    ax.axhline(100, color="grey", lw=0.8, ls="--")
+    ax.set_xticks(np.arange(len(scenes)), scenes, rotation=15)
+    ax.set_ylabel("average steps, DRL 1 = 100")
+    ax.set_title(f"Target generalisation: unseen targets (bars: mean over seeds, whiskers: {interval}; "
+                 "x = failed target pair)", fontsize=8, wrap=True)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+
+def plot_novelty(data: pd.DataFrame, order: Sequence[str], path) -> None:
+    """Mean episode length / shortest path on each unseen target against its distance from the
+    nearest training target, per schedule: does a method generalise or only memorise?"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scheds = [s for s in order if s in set(data.schedule)]
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    colours = plt.get_cmap("tab10")
+    for i, sched in enumerate(scheds):
+        d = data[(data.schedule == sched) & (data.novelty >= 0)]
+        jitter = (i - (len(scheds) - 1) / 2) * 0.08
+        ax.scatter(d.novelty + jitter, d.ratio, s=8, alpha=0.35, color=colours(i % 10))
+        m = d.groupby("novelty")["ratio"].mean()
+        ax.plot(m.index + jitter, m.to_numpy(), "-o", ms=3, lw=1.2, color=colours(i % 10), label=label(sched))
+    ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
+    ax.set_yscale("log")
+    ax.set_xlabel("steps from the nearest training target to the unseen target")
+    ax.set_ylabel("mean length / shortest path")
+    ax.set_title("Generalisation against novelty (dots: one target and seed; lines: mean per distance)", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+
+def plot_curves_vs_time(data: pd.DataFrame, order: Sequence[str], cap: int, path) -> None:
+    """The study's question "does IL need less training time?" as a picture: mean episode length /
+    shortest path on training and unseen targets against training seconds, mean over seeds, one
+    column per scene plus the mean; the random walk (same episodes and cap) and the shortest path
+    as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not len(data):  # no monitor ran (train.monitor.points = 0): say so instead of a blank file
+        fig, ax = plt.subplots(figsize=(6, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, "no training measurements (train.monitor.points = 0)", ha="center", va="center")
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        return
+    scenes = [s for s in sorted(data.scene.unique()) if s != "mean"] + ["mean"]
+    fig, axes = plt.subplots(len(CURVE_PROBES), len(scenes), figsize=(2.6 * len(scenes), 2.3 * len(CURVE_PROBES) + 0.8),
+                             squeeze=False, sharex=True)
+    colours = dict(zip(order, plt.get_cmap("tab10").colors))
+    for r, (probe, title) in enumerate(CURVE_PROBES):
+        for c, scene in enumerate(scenes):
+            ax = axes[r][c]
+            sub = data[(data.probe == probe) & (data.scene == scene)]
+            for sched in order:
+                d = sub[sub.schedule == sched]
+                if not len(d):
+                    continue
+                # seeds share the monitoring points' frames; their seconds differ a little: average both
+                g = d.groupby("frames").agg(seconds=("seconds", "mean"), ratio=("ratio", "mean")).reset_index()
+                ax.plot(g.seconds, g.ratio, color=colours.get(sched), lw=1.2, label=label(sched))
+            rw = sub.random_walk.mean() if len(sub) else np.nan
+            if np.isfinite(rw):
+                ax.axhline(rw, color="grey", ls="--", lw=1, label="random walk")
+            ax.axhline(1.0, color="black", ls=":", lw=1, label="shortest path")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3, which="both")
+            if r == 0:
+                ax.set_title(scene if scene != "mean" else "mean over scenes", fontsize=9)
+            if c == 0:
+                ax.set_ylabel(f"{title}\nlength / shortest", fontsize=8)
+            if r == len(CURVE_PROBES) - 1:
+                ax.set_xlabel("training seconds", fontsize=8)
+            ax.tick_params(labelsize=7)
+    handles, labels_ = axes[0][-1].get_legend_handles_labels()
+    fig.legend(handles, labels_, loc="lower center", ncol=min(len(labels_), 8), fontsize=8)
+    fig.suptitle(f"Stochastic policy during training: mean episode length / shortest path (cap {cap} steps, "
+                 f"a failure counts at the cap; mean over seeds)", fontsize=9)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
