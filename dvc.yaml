@@ -1,6 +1,46 @@
 # The pipeline. Every parameter comes from params.yaml, which is generated from conf/.
 # Each stage depends on its own code and only the params it reads.
 stages:
+  # Runs first: every stage below depends on its stamp, so a bad params.yaml stops `dvc repro`
+  # here, before DVC deletes any other stage's outputs.
+  check_params:
+    cmd: python -m pipeline.stages.check_params
+    deps:
+      - pipeline/stages/check_params.py
+      - pipeline/__init__.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/params.py
+      - pipeline/config.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
+      - pipeline/nav/quality.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/splits.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/graph.py
+      - pipeline/usv/__init__.py
+      - pipeline/usv/algorithms/bc.py
+      - pipeline/usv/algorithms/fisher.py
+      - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/trpo.py
+      - pipeline/usv/env.py
+      - pipeline/usv/evaluate.py
+      - pipeline/usv/expert.py
+      - pipeline/usv/policy.py
+    params:
+      - params.yaml:
+    outs:
+      - data/params_checked:
+          cache: false
+
   scenes:
     foreach: ${scenes.names}
     do:
@@ -11,6 +51,7 @@ stages:
         - pipeline/common/errors.py
         - pipeline/common/io.py
         - pipeline/common/params.py
+        - pipeline/common/progress.py
         - pipeline/common/seeding.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/encoders.py
@@ -18,6 +59,7 @@ stages:
         - pipeline/scenes/sources/grid.py
         - pipeline/scenes/sources/miniworld.py
         - pipeline/scenes/sources/registry.py
+        - data/params_checked
         - data/${scenes.source}
       params:
         - scenes.source
@@ -40,6 +82,7 @@ stages:
         - pipeline/nav/splits.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
+        - data/params_checked
         - data/scenes/${item}.h5
       params:
         - splits
@@ -59,6 +102,7 @@ stages:
         - pipeline/scenes/contract.py
         - pipeline/scenes/experts.py
         - pipeline/scenes/graph.py
+        - data/params_checked
         - data/scenes/${item}.h5
         - data/splits/${item}.json
       params:
@@ -77,10 +121,12 @@ stages:
         - pipeline/common/errors.py
         - pipeline/common/io.py
         - pipeline/common/params.py
+        - pipeline/common/progress.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
         - pipeline/scenes/look.py
         - pipeline/scenes/sources/miniworld.py
+        - data/params_checked
         - data/scenes/${item}.h5
       outs:
         - reports/scenes/${item}
@@ -99,6 +145,7 @@ stages:
         - pipeline/nav/datasets.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
+        - data/params_checked
         - data/scenes/${item}.h5
         - data/experts/${item}.h5
         - data/splits/${item}.json
@@ -119,6 +166,7 @@ stages:
       - pipeline/common/errors.py
       - pipeline/common/io.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
@@ -135,6 +183,7 @@ stages:
       - pipeline/scenes/contract.py
       - pipeline/scenes/experts.py
       - pipeline/scenes/graph.py
+      - data/params_checked
       - data/scenes
       - data/splits
       - data/experts
@@ -181,6 +230,7 @@ stages:
       - pipeline/common/errors.py
       - pipeline/common/io.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
       - pipeline/common/seeding.py
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
@@ -196,6 +246,7 @@ stages:
       - pipeline/nav/train.py
       - pipeline/scenes/contract.py
       - pipeline/scenes/graph.py
+      - data/params_checked
       - models/${item.schedule}/seed${item.seed}/model.pt
       - data/scenes
       - data/splits
@@ -215,6 +266,7 @@ stages:
         - pipeline/common/errors.py
         - pipeline/common/io.py
         - pipeline/common/params.py
+        - pipeline/common/progress.py
         - pipeline/common/seeding.py
         - pipeline/nav/algorithms/a2c.py
         - pipeline/nav/algorithms/bc.py
@@ -230,6 +282,7 @@ stages:
         - pipeline/nav/train.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
+        - data/params_checked
         - data/scenes
         - data/splits
       params:
@@ -248,6 +301,7 @@ stages:
         - pipeline/common/errors.py
         - pipeline/common/io.py
         - pipeline/common/params.py
+        - pipeline/common/progress.py
         - pipeline/common/seeding.py
         - pipeline/nav/algorithms/a2c.py
         - pipeline/nav/algorithms/bc.py
@@ -264,6 +318,7 @@ stages:
         - pipeline/nav/train.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
+        - data/params_checked
         - models/${generalisation.schedule}/seed${item}/model.pt
         - data/scenes
         - data/splits
@@ -298,6 +353,7 @@ stages:
       - pipeline/nav/splits.py
       - pipeline/scenes/contract.py
       - pipeline/scenes/graph.py
+      - data/params_checked
       - evaluations
       - models    # phases.json and quality.json of every train stage (the training section and curves)
       - data/scenes
@@ -361,6 +417,7 @@ stages:
       - pipeline/common/io.py
       - pipeline/common/layout.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
       - pipeline/usv/__init__.py
       - pipeline/usv/algorithms/bc.py
       - pipeline/usv/algorithms/fisher.py
@@ -372,6 +429,7 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/train.py
+      - data/params_checked
     params:
       - usv.seed
       - usv.env
@@ -395,6 +453,7 @@ stages:
       - pipeline/common/io.py
       - pipeline/common/layout.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
       - pipeline/usv/__init__.py
       - pipeline/usv/algorithms/bc.py
       - pipeline/usv/algorithms/fisher.py
@@ -406,6 +465,7 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/train.py
+      - data/params_checked
       - data/usv/demos   # read by GAIL runs only; TRPO runs list it too (one matrix)
     params:
       - usv.env
@@ -426,6 +486,7 @@ stages:
       - pipeline/common/io.py
       - pipeline/common/layout.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
       - pipeline/usv/__init__.py
       - pipeline/usv/algorithms/bc.py
       - pipeline/usv/algorithms/fisher.py
@@ -437,6 +498,7 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/train.py
+      - data/params_checked
       - models/usv
     params:
       - usv.setups
@@ -461,6 +523,7 @@ stages:
         - pipeline/common/io.py
         - pipeline/common/layout.py
         - pipeline/common/params.py
+        - pipeline/common/progress.py
         - pipeline/usv/__init__.py
         - pipeline/usv/algorithms/bc.py
         - pipeline/usv/algorithms/fisher.py
@@ -473,6 +536,7 @@ stages:
         - pipeline/usv/policy.py
         - pipeline/usv/train.py
         - pipeline/usv/variants.py
+        - data/params_checked
         - data/usv/demos
       params:
         - usv.seed
@@ -510,6 +574,7 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/report.py
+      - data/params_checked
       - data/usv/evaluation.json
       - data/usv/ablations
     params:

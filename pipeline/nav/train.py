@@ -154,7 +154,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     come from its last measurement: ``final_episode_length`` (mean length on the training
     targets), ``final_length_ratio``, ``final_success``, ``final_accuracy`` (BC accuracy on the
     training samples) and ``final_heldout_accuracy`` (on the unseen targets' samples)."""
-    from tqdm import tqdm
+    from pipeline.common.progress import bar as tqdm
 
     gen = torch.Generator().manual_seed(int(seed))
     rng = np.random.default_rng(int(seed))

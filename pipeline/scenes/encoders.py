@@ -78,7 +78,7 @@ class _TorchEncoder:
         out = np.empty((len(images), 1, self.dim), dtype=np.float32)
         starts = range(0, len(images), batch_size)
         if progress:
-            from tqdm import tqdm
+            from pipeline.common.progress import bar as tqdm
 
             starts = tqdm(starts, desc=f"encode {self.name}", unit="batch")
         with torch.inference_mode():

@@ -55,9 +55,9 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
     frames = []
     it = scenes
     if progress:
-        from tqdm import tqdm
+        from pipeline.common.progress import bar
 
-        it = tqdm(scenes, desc=f"evaluate {schedule} seed {seed}", unit="scene")
+        it = bar(scenes, desc=f"evaluate {schedule} seed {seed}", unit="scene")
     for scene, split in it:
         targets, starts = episodes_for(split)
         uniq, inv = np.unique(targets, return_inverse=True)

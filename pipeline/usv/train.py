@@ -6,17 +6,16 @@ the ``usv`` section of the parameters and write what they return.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from pipeline import usv as usvlib
 from pipeline.common.layout import demo_path
 from pipeline.common.params import get
+from pipeline.common.progress import bar as tqdm
 from pipeline.usv.algorithms.registry import METHODS, TrainingRun
 from pipeline.usv.env import SetupError, USVVecEnv, parse_setup
 from pipeline.usv.expert import Demonstrations, collect_demonstrations
@@ -57,7 +56,7 @@ def train_policy(setup: str, method: str, seed: int, usv: dict[str, Any], demos_
     gen = torch.Generator().manual_seed(seed)
     venv = USVVecEnv(env_cfg, tcfg.n_envs, np.random.default_rng(seed), reward_cfg)
     bar = tqdm(total=total_steps, desc=f"{setup}/{method}/{seed}", unit="step",
-               disable=(not sys.stderr.isatty()) if progress is None else not progress)
+               disable=False if progress is None else not progress)
 
     def tick(info: dict) -> None:
         bar.update(info["steps"] - bar.n)

@@ -157,6 +157,28 @@ def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
         (repo / "params.yaml").write_text(before)
 
 
+def test_a_bad_setting_stops_repro_before_any_output_is_deleted(smoke_repo):
+    """The check_params stage runs first: a bad value stops `dvc repro` in one line, and the
+    outputs of the stages that read it (here every train stage's model) are still there."""
+    repo, _ = smoke_repo
+    before = (repo / "params.yaml").read_text()
+    model = repo / "models/drl1/seed0/model.pt"
+    md5 = model.read_bytes()
+    try:
+        bad = before.replace("  drl:\n", "  drl:\n    no_such_key: 1\n", 1)
+        assert bad != before
+        (repo / "params.yaml").write_text(bad)
+        proc = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=repo, env=_env(), capture_output=True,
+                              text=True)
+        assert proc.returncode != 0
+        assert "no_such_key" in proc.stderr + proc.stdout and "Running stage 'check_params'" in proc.stdout
+        assert "train@" not in proc.stdout  # nothing after the check ran
+        assert model.read_bytes() == md5
+    finally:
+        (repo / "params.yaml").write_text(before)
+    out = _dvc(repo, "repro")  # the check passes again and writes the same stamp: nothing else reruns
+    assert "Running stage" not in out.replace("Running stage 'check_params'", ""), out
+
 def test_a_new_schedule_is_an_override_not_code(smoke_repo):
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()

@@ -790,7 +790,7 @@ def render_views(env, location: np.ndarray, rotation: np.ndarray, *, progress: b
     out = np.empty((n, h, w, 3), dtype=np.uint8)
     it = range(n)
     if progress:
-        from tqdm import tqdm
+        from pipeline.common.progress import bar as tqdm
 
         it = tqdm(it, desc="render", unit="view")
     for s in it:
