@@ -199,6 +199,11 @@ usv:
     radar_size: 32
     radar_range: 100.0
     radar_blob: 6.0
+    yaw_time_constant: 0.0
+    max_yaw_rate_deg: 0.0
+    current:
+    - 0.0
+    - 0.0
   reward:
     sigma_obstacle: 5.0
     sigma_goal: 100.0
@@ -315,6 +320,27 @@ usv:
         set:
           reward:
             absorbing: false
+      gail_inertia_current:
+        method: gail
+        note: a less agile vessel in a cross current - yaw-rate inertia T = 2 s, at most 10 deg/s (turning
+          radius 29 m), 0.5 m/s current; demonstrations recorded under it
+        set:
+          env:
+            yaw_time_constant: 2.0
+            max_yaw_rate_deg: 10.0
+            current:
+            - 0.0
+            - 0.5
+      trpo_inertia_current:
+        method: trpo
+        note: the same vessel and current for pure RL
+        set:
+          env:
+            yaw_time_constant: 2.0
+            max_yaw_rate_deg: 10.0
+            current:
+            - 0.0
+            - 0.5
 experts:
   all_pairs_max_states: 4000
 splits:

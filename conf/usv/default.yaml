@@ -20,6 +20,9 @@ env:                       # pipeline.usv.env.EnvConfig
   radar_size: 32           # radar image is radar_size x radar_size pixels (>= 7)
   radar_range: 100.0       # m, image half-width and detection range
   radar_blob: 6.0          # m, width of the pole's blob
+  yaw_time_constant: 0.0   # s, Nomoto T of the yaw-rate response; 0: none (the heading follows the lag above)
+  max_yaw_rate_deg: 0.0    # deg/s cap on the yaw rate with yaw inertia (turning radius speed / rate); 0: none
+  current: [0.0, 0.0]      # m/s, uniform drift (east, north); none by default
 reward:                    # pure-RL reward, pipeline.usv.env.RewardConfig
   sigma_obstacle: 5.0
   sigma_goal: 100.0
@@ -116,3 +119,11 @@ ablations:                 # stage usv_ablation@<variant>: one change against th
       method: trpo
       note: plain bootstrapping at terminations (no -116 failure value)
       set: {reward: {absorbing: false}}
+    gail_inertia_current:
+      method: gail
+      note: a less agile vessel in a cross current - yaw-rate inertia T = 2 s, at most 10 deg/s (turning radius 29 m), 0.5 m/s current; demonstrations recorded under it
+      set: {env: {yaw_time_constant: 2.0, max_yaw_rate_deg: 10.0, current: [0.0, 0.5]}}
+    trpo_inertia_current:
+      method: trpo
+      note: the same vessel and current for pure RL
+      set: {env: {yaw_time_constant: 2.0, max_yaw_rate_deg: 10.0, current: [0.0, 0.5]}}

@@ -11,6 +11,14 @@ World (all lengths in metres, angles in radians inside the code, degrees at the 
   ``tau``: within one step the heading moves by ``k * u`` with ``k = 1 - exp(-dt / tau)``
   (``dt = 1 s``, ``tau = 0.5 s`` gives ``k = 0.865``). The vessel then moves ``speed * dt`` metres
   along the mean of the old and the new heading (midpoint rule).
+* Optional yaw-rate inertia (``yaw_time_constant = T > 0``, off by default): the command sets a
+  desired yaw rate ``r_c = k * u / dt`` (the default model's turn per step, reached in steady
+  state), and the yaw rate follows it as a first-order Nomoto model, ``T dr/dt + r = r_c``,
+  integrated exactly over the step: ``r' = r_c + (r - r_c) e^(-dt/T)``, heading change
+  ``r_c dt + (r - r_c) T (1 - e^(-dt/T))``; ``max_yaw_rate_deg`` (> 0) caps ``|r|`` (a minimum turning
+  radius of ``speed / r_max``). The yaw rate starts at 0 and is not observed.
+* Optional current (``current = (cx, cy)`` m/s, off by default): a uniform drift added to every
+  step's displacement, the same in training and validation.
 * Ending rules, checked on the straight segment travelled in the step (so a 5 m step cannot jump
   over the goal or the pole): *goal* -- the segment passes within ``goal_radius`` (10 m) of the
   goal: terminated; *collision* -- within ``collision_radius`` (3 m) of the pole: terminated;
@@ -78,6 +86,9 @@ class EnvConfig:
     radar_size: int = 32  # N, image is N x N
     radar_range: float = 100.0  # m, half-width of the image and maximum detection range
     radar_blob: float = 6.0  # m, std of the Gaussian blob painted for the pole
+    yaw_time_constant: float = 0.0  # s, Nomoto T of the yaw rate's response; 0: no yaw inertia (default)
+    max_yaw_rate_deg: float = 0.0  # deg/s cap on |yaw rate| with yaw inertia; 0: none
+    current: tuple[float, float] = (0.0, 0.0)  # m/s, uniform drift (x, y); (0, 0): none (default)
 
     def __post_init__(self) -> None:
         if self.obs_kind not in OBS_KINDS:
@@ -87,6 +98,12 @@ class EnvConfig:
                 f"radar_size={self.radar_size} is too small: the policy's 7x7 stride-4 convolution "
                 f"needs radar_size >= {MIN_RADAR_SIZE} (its output would be empty)"
             )
+        if not (math.isfinite(self.yaw_time_constant) and self.yaw_time_constant >= 0
+                and math.isfinite(self.max_yaw_rate_deg) and self.max_yaw_rate_deg >= 0):
+            raise SetupError(f"usv.env: yaw_time_constant {self.yaw_time_constant} and max_yaw_rate_deg "
+                             f"{self.max_yaw_rate_deg} must be finite and >= 0")
+        if len(self.current) != 2 or not all(math.isfinite(float(c)) for c in self.current):
+            raise SetupError(f"usv.env.current: {self.current!r}; expected two finite numbers (m/s east, north)")
         if not 0 < self.start_min <= self.start_max:
             raise SetupError(f"need 0 < start_min <= start_max, got {self.start_min}, {self.start_max}")
 
@@ -160,6 +177,7 @@ class USVBatch:
         self.n = n
         self.pos = np.zeros((n, 2))
         self.heading = np.zeros(n)
+        self.yaw_rate = np.zeros(n)  # rad/s, used with yaw inertia only
         self.goal = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
         self.min_pole = np.full(n, np.inf)  # closest approach to the pole so far (m)
@@ -176,6 +194,7 @@ class USVBatch:
         idx = np.arange(self.n) if index is None else np.asarray(index)
         self.pos[idx] = scenario.start
         self.heading[idx] = scenario.heading
+        self.yaw_rate[idx] = 0.0
         self.goal[idx] = scenario.goal
         self.steps[idx] = 0
         self.min_pole[idx] = np.linalg.norm(scenario.start, axis=1)
@@ -219,10 +238,16 @@ class USVBatch:
         cfg = self.cfg
         u = np.radians(np.clip(np.asarray(action_deg, dtype=np.float64).reshape(self.n),
                                -MAX_ADJUST_DEG, MAX_ADJUST_DEG))
-        new_heading = self.heading + cfg.gain * u
-        mean_heading = self.heading + 0.5 * cfg.gain * u
+        if cfg.yaw_time_constant > 0:
+            turn = self._yaw_inertia(cfg.gain * u / cfg.dt)
+        else:
+            turn = cfg.gain * u
+        new_heading = self.heading + turn
+        mean_heading = self.heading + 0.5 * turn
         old = self.pos.copy()
         self.pos += cfg.speed * cfg.dt * np.stack([np.cos(mean_heading), np.sin(mean_heading)], axis=1)
+        if cfg.current[0] or cfg.current[1]:
+            self.pos += cfg.dt * np.asarray(cfg.current, dtype=np.float64)
         self.heading = wrap(new_heading)
         self.steps += 1
         d_pole = segment_distance(old, self.pos, np.zeros_like(old))
@@ -235,6 +260,18 @@ class USVBatch:
         terminated = end != END_NONE
         truncated = (~terminated) & (self.steps >= cfg.max_steps)
         return end, terminated, truncated
+
+
+    def _yaw_inertia(self, r_c: np.ndarray) -> np.ndarray:
+        """Heading change over one step of the Nomoto yaw-rate model (module docstring); updates
+        the yaw rate."""
+        cfg = self.cfg
+        if cfg.max_yaw_rate_deg > 0:
+            r_c = np.clip(r_c, -math.radians(cfg.max_yaw_rate_deg), math.radians(cfg.max_yaw_rate_deg))
+        decay = math.exp(-cfg.dt / cfg.yaw_time_constant)
+        turn = r_c * cfg.dt + (self.yaw_rate - r_c) * cfg.yaw_time_constant * (1.0 - decay)
+        self.yaw_rate = r_c + (self.yaw_rate - r_c) * decay
+        return turn
 
 
 def gaussian(x: np.ndarray, sigma: float, normalised: bool) -> np.ndarray:

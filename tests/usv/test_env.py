@@ -53,6 +53,42 @@ def test_first_order_heading_response_by_hand():
     assert b.pos[0] == pytest.approx([-80 + 5 * math.cos(mean), 5 * math.sin(mean)], abs=1e-5)
 
 
+
+def test_yaw_inertia_and_current_by_hand():
+    # T = 2 s, dt = 1: e^-0.5 = 0.606531. u = 20 deg -> r_c = 17.2933 deg/s. From rest the first
+    # turn is r_c (1 - 2 (1 - 0.606531)) = 0.213061 r_c = 3.684532 deg, and the rate becomes
+    # r_c (1 - 0.606531) = 6.804381 deg/s; the second step turns r_c - (r_c - 6.804381) 0.786939.
+    cfg = EnvConfig(obs_kind="positional", yaw_time_constant=2.0, current=(0.0, 0.5))
+    b = USVBatch(cfg, 1)
+    b.reset(scenario_from_polar(cfg, np.array([80.0]), np.array([math.pi])))
+    b.step(np.array([20.0]))
+    assert math.degrees(b.heading[0]) == pytest.approx(3.684532, abs=1e-5)
+    assert math.degrees(b.yaw_rate[0]) == pytest.approx(6.804381, abs=1e-5)
+    mean = math.radians(3.684532 / 2)
+    assert b.pos[0] == pytest.approx([-80 + 5 * math.cos(mean), 5 * math.sin(mean) + 0.5], abs=1e-5)
+    b.step(np.array([20.0]))
+    second = 17.293295 - (17.293295 - 6.804381) * 2 * (1 - math.exp(-0.5))
+    assert math.degrees(b.heading[0]) == pytest.approx(3.684532 + second, abs=1e-4)
+    # a capped rate: never more than max_yaw_rate_deg per second, however long the command lasts
+    capped = USVBatch(EnvConfig(obs_kind="positional", yaw_time_constant=2.0, max_yaw_rate_deg=5.0), 1)
+    capped.reset(scenario_from_polar(cfg, np.array([80.0]), np.array([math.pi])))
+    for _ in range(20):
+        capped.step(np.array([30.0]))
+        assert abs(math.degrees(capped.yaw_rate[0])) <= 5.0 + 1e-9
+    assert math.degrees(capped.yaw_rate[0]) == pytest.approx(5.0, abs=1e-3)
+    # a reset stops the turn
+    capped.reset(scenario_from_polar(cfg, np.array([80.0]), np.array([math.pi])))
+    assert capped.yaw_rate[0] == 0.0
+
+
+def test_default_dynamics_have_no_inertia_or_current():
+    cfg = EnvConfig(obs_kind="positional")
+    assert cfg.yaw_time_constant == 0.0 and cfg.current == (0.0, 0.0)
+    with pytest.raises(SetupError, match="yaw_time_constant"):
+        EnvConfig(yaw_time_constant=-1.0)
+    with pytest.raises(SetupError, match="current"):
+        EnvConfig(current=(0.0, float("nan")))
+
 def test_radar_shows_pole_ahead_in_centre_columns():
     cfg = EnvConfig(obs_kind="radar", radar_size=32, radar_range=100.0)
     b = USVBatch(cfg, 1)
