@@ -127,3 +127,20 @@ def test_an_ablation_changes_only_what_it_names_and_refuses_misspellings():
     bad = dict(usv, ablations=dict(usv["ablations"], variants={"x": {"method": "ppo", "set": {}}}))
     with pytest.raises(SetupError, match="method: 'ppo'; valid: gail, trpo"):
         variant_config(bad, "x")
+
+
+def test_usv_stage_errors_are_one_line(tmp_path, capsys):
+    """A bad setup or option in a USV stage's command is one line on stderr and exit status 2."""
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump({"usv": smoke()}))
+    assert usv_train.main(["--setup", "gaussian_sonar", "--method", "trpo", "--seed", "0",
+                           "--params", str(params), "--out-root", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown setup 'gaussian_sonar'" in err[0] and "gaussian_radar" in err[0]
+    bad = smoke()
+    bad["trpo"]["max_kll"] = 0.1
+    params.write_text(yaml.safe_dump({"usv": bad}))
+    assert usv_ablation.main(["--variant", "trpo_no_absorbing", "--params", str(params),
+                              "--out-dir", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and "usv.trpo: unknown key 'max_kll'" in err[-1] and not (tmp_path / "a").exists()
