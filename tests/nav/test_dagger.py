@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import torch
 
+from pipeline.nav.algorithms.a2c import A2CConfig
 from pipeline.nav.algorithms.bc import BCConfig
 from pipeline.nav.algorithms.dagger import DAgger, DAggerConfig, expert_mask
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
@@ -122,3 +123,23 @@ def test_bad_dagger_settings_are_named(bad, needle):
     model = SiameseActorCritic(ss.feature_dim, ss.names, 8, generator=torch.Generator().manual_seed(0))
     with pytest.raises(ValueError, match=needle):
         DAgger(model, ss, data, DAggerConfig(**bad), np.random.default_rng(0), torch.Generator())
+
+
+@pytest.mark.parametrize("name", ["drl", "bc", "dagger"])
+def test_every_registered_algorithm_trains_a_phase(name):
+    """Each registry entry is reachable from a schedule and runs: one short phase, a record of it,
+    and the weights move."""
+    from pipeline.nav.algorithms.registry import ALGORITHMS
+
+    assert set(ALGORITHMS) == {"drl", "bc", "dagger"}
+    _, ss, data = setup()
+    s = parse_schedule("x", {"phases": [{"algorithm": name, "budget": {"frames": 256}}]}, frames_per_unit=40000,
+                       all_scenes=["grid"])
+    c = TrainConfig(frames_per_unit=40000, hidden=16, progress=False, log_every_updates=1,
+                    env=EnvConfig(max_episode_steps=30), drl=A2CConfig(num_envs_per_scene=8),
+                    bc=BCConfig(batch_size=64),
+                    dagger=DAggerConfig(batch_size=64, num_envs_per_scene=4, rollout_steps=5, updates_per_round=2))
+    init = SiameseActorCritic(ss.feature_dim, ss.names, 16, generator=torch.Generator().manual_seed(0)).state_dict()
+    res = run_schedule(s, ss, data, c, seed=0)
+    assert [p["algorithm"] for p in res.phases] == [name] and res.phases[0]["frames"] >= 256
+    assert any(not torch.equal(init[k], v) for k, v in res.model.state_dict().items() if k in init)
