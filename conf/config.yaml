@@ -6,7 +6,7 @@ defaults:
   - encoder: efficientnet_lite0   # efficientnet_lite0 | resnet50 (your weights) | random_cnn (tests)
   - train: default           # the navigation trainers (DRL, BC) and their budgets
   # The study's six schedules; a new one is a file in conf/schedule/ and a line here, or a
-  # `dvc exp run -S 'schedules.<name>.phases=[...]'` override (add <name> to train.schedule_names).
+  # `dvc exp run -S '+schedules.<name>.phases=[...]'` override (train.schedule_names follows the keys).
   - schedule@schedules.drl1: drl1
   - schedule@schedules.il1: il1
   - schedule@schedules.drl2: drl2

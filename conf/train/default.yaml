@@ -1,7 +1,7 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
-schedule_names: [drl1, il1, drl2, il2, drl1_il1, il1_drl1, dagger1, dagger2, il1_dagger1]   # the keys of `schedules` to train
+schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
 # One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
 # (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two
