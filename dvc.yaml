@@ -325,6 +325,8 @@ stages:
       params:
         - scenes.names
         - generalisation
+        - train.env.goal_reward
+        - train.env.step_reward
       outs:
         - evaluations/generalisation/seed${item}
 

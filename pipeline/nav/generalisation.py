@@ -33,15 +33,18 @@ from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene
 from pipeline.scenes.graph import distances_to
 
-GOAL_REWARD, STEP_REWARD = 10.0, -0.01
+GOAL_REWARD, STEP_REWARD = 10.0, -0.01  # the study's (train.env's defaults); the stage passes train.env's
 GRID_STEP = 0.5  # m, one forward move on the scene grid (the contract's 0.5 m grid)
 CATEGORIES = ("trained", "near_1", "near_2", "other_scene")
 
 
-def episode_return(steps: np.ndarray, success: np.ndarray) -> np.ndarray:
-    """Undiscounted return of an episode of ``steps`` steps under the study's reward."""
+def episode_return(steps: np.ndarray, success: np.ndarray, goal_reward: float = GOAL_REWARD,
+                   step_reward: float = STEP_REWARD) -> np.ndarray:
+    """Undiscounted return of an episode of ``steps`` steps: ``goal_reward`` on the step that
+    reaches the target, ``step_reward`` on every other (collision penalties are not counted: the
+    evaluator does not record blocked moves)."""
     steps = np.asarray(steps, dtype=float)
-    return np.where(success, GOAL_REWARD + STEP_REWARD * (steps - 1), STEP_REWARD * steps)
+    return np.where(success, goal_reward + step_reward * (steps - 1), step_reward * steps)
 
 
 def nearby_by_moves(location: np.ndarray, rotation: np.ndarray, trained: Sequence[int], exclude: Sequence[int],
@@ -73,7 +76,7 @@ def _starts(dist_to_target: np.ndarray, count: int, rng: np.random.Generator) ->
 
 
 def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_steps: int, rng, gen, category: str,
-              head_scene: str) -> pd.DataFrame:
+              head_scene: str, rewards: tuple[float, float]) -> pd.DataFrame:
     if targets.size == 0:
         return pd.DataFrame()
     dist = distances_to(scene.graph, targets)
@@ -88,16 +91,18 @@ def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_st
     ridx = np.array([row[int(t)] for t in tt])
     return pd.DataFrame({
         "category": category, "scene": scene.name, "head": head_scene, "target": tt, "start": ss,
-        "length": batch.steps, "success": batch.success, "return": episode_return(batch.steps, batch.success),
+        "length": batch.steps, "success": batch.success, "return": episode_return(batch.steps, batch.success, *rewards),
         "initial_distance": dist[ridx, ss], "final_distance": dist[ridx, batch.final_state],
     })
 
 
 def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Scene, Split]], *, targets_per_category: int,
                            starts_per_target: int, max_steps: int, seed: int,
-                           short_caps: Sequence[int] = ()) -> pd.DataFrame:
+                           short_caps: Sequence[int] = (),
+                           rewards: tuple[float, float] = (GOAL_REWARD, STEP_REWARD)) -> pd.DataFrame:
     """Per-episode logs for every category over every scene the model has a head for, scored at
-    ``max_steps`` and at each of ``short_caps``."""
+    ``max_steps`` and at each of ``short_caps``; returns under ``rewards`` (goal, step), the
+    training environment's."""
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     frames = []
@@ -106,11 +111,11 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
         trained = np.asarray(split.train_targets, np.int64)
         pick = lambda pool: rng.choice(pool, size=min(targets_per_category, pool.size), replace=False) if pool.size else pool  # noqa: E731
         frames.append(_episodes(model, head, scene, pick(trained), starts_per_target, max_steps, rng, gen,
-                                "trained", scene.name))
+                                "trained", scene.name, rewards))
         for k in (1, 2):
             near = nearby_by_moves(scene.location, scene.rotation, trained, split.eval_targets, k)
             frames.append(_episodes(model, head, scene, pick(near), starts_per_target, max_steps, rng, gen,
-                                    f"near_{k}", scene.name))
+                                    f"near_{k}", scene.name, rewards))
     # Other scenes: the head of each scene over the next scene's targets (a cyclic pairing).
     if len(scenes) > 1:
         for i, (scene, split) in enumerate(scenes):
@@ -119,7 +124,7 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
             targets = rng.choice(np.asarray(split.train_targets), size=min(targets_per_category, len(split.train_targets)),
                                  replace=False)
             frames.append(_episodes(model, head, scene, targets, starts_per_target, max_steps, rng, gen,
-                                    "other_scene", src))
+                                    "other_scene", src, rewards))
     bad = [c for c in short_caps if not 0 < int(c) < max_steps]
     if bad:
         raise ValueError(f"generalisation.short_caps: {bad} must lie between 0 and max_steps ({max_steps})")

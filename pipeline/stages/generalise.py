@@ -21,7 +21,7 @@ from pipeline.nav.evaluation import check_compatible, load_scenes
 from pipeline.nav.generalisation import generalisation_records, traces
 
 
-def run(model_path: Path, scenes, cfg, out_dir: Path) -> dict:
+def run(model_path: Path, scenes, cfg, out_dir: Path, rewards: tuple[float, float] | None = None) -> dict:
     from pipeline.nav.train import load_model
 
     if not model_path.exists():
@@ -36,7 +36,8 @@ def run(model_path: Path, scenes, cfg, out_dir: Path) -> dict:
     records = generalisation_records(model, scenes, targets_per_category=int(cfg["targets_per_category"]),
                                      starts_per_target=int(cfg["starts_per_target"]),
                                      max_steps=int(cfg["max_steps"]), seed=seed,
-                                     short_caps=[int(c) for c in cfg.get("short_caps", [])])
+                                     short_caps=[int(c) for c in cfg.get("short_caps", [])],
+                                     **({"rewards": rewards} if rewards is not None else {}))
     tr = traces(model, scenes, int(cfg["traces_per_scene"]), int(cfg["max_steps"]), seed)
     wall = time.perf_counter() - t0
     with atomic_path(out_dir, directory=True) as tmp:
@@ -57,7 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     cfg = get(params, "generalisation")
     scenes = load_scenes(list(get(params, "scenes.names")), Path("data/scenes"), Path("data/splits"))
     model_path = Path("models") / str(cfg["schedule"]) / f"seed{args.seed}" / "model.pt"
-    r = run(model_path, scenes, cfg, Path("evaluations/generalisation") / f"seed{args.seed}")
+    env = get(params, "train.env")
+    rewards = (float(env["goal_reward"]), float(env["step_reward"]))
+    r = run(model_path, scenes, cfg, Path("evaluations/generalisation") / f"seed{args.seed}", rewards)
     print(f"generalisation seed {args.seed}: {r['episodes']} episodes in {r['wall']:.1f} s")
     return 0
 

@@ -55,3 +55,13 @@ def test_generalisation_records_on_tiny_scenes_carry_every_category_and_both_cap
     with pytest.raises(ValueError, match="short_caps"):
         generalisation_records(model, scenes, targets_per_category=1, starts_per_target=1, max_steps=60, seed=0,
                                short_caps=[60])
+
+
+def test_returns_follow_the_training_rewards():
+    """+10 on the reaching step and -0.01 on the others by default; other rewards when given."""
+    from pipeline.nav.generalisation import episode_return
+
+    r = episode_return(np.array([1, 5, 7]), np.array([True, True, False]))
+    assert r.tolist() == pytest.approx([10.0, 10.0 - 0.04, -0.07])
+    r = episode_return(np.array([5, 7]), np.array([True, False]), 1.0, -0.1)
+    assert r.tolist() == pytest.approx([1.0 - 0.4, -0.7])
