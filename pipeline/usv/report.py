@@ -148,19 +148,26 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
                  "successful. The study recorded 35 runs of a manually driven physical USV with a real radar and "
                  "trained in simulation on generated radar images; there is no such demonstration gap here "
                  "(`usv.demo_gap` adds one), which favours IL.")
+    cap = env.get("max_yaw_rate_deg")
+    inertia = (f"yaw-rate inertia T {env['yaw_time_constant']} s, " + (f"at most {cap} deg/s" if cap else "no rate cap")
+               if env.get("yaw_time_constant") else "no yaw-rate inertia")
+    current = env.get("current") or [0.0, 0.0]
+    drift = f"a current of {list(current)} m/s" if any(current) else "no current"
     return [
         "## How these numbers were made",
         "",
         demos,
         f"- **Simulator**: constant speed {env.get('speed', '?')} m/s, dt {env.get('dt', '?')} s, heading lag "
-        f"tau {env.get('tau', '?')} s (no yaw-rate inertia, no current), heading adjustment clipped to +-30 deg "
+        f"tau {env.get('tau', '?')} s ({inertia}, {drift}), heading adjustment clipped to +-30 deg "
         f"per step; goal {env.get('goal_distance', '?')} m from the start, goal radius {env.get('goal_radius', '?')} m, "
         f"collision radius {env.get('collision_radius', '?')} m, bounds {env.get('bounds_radius', '?')} m, step cap "
         f"{env.get('max_steps', '?')}; training starts {env.get('start_min', '?')}-{env.get('start_max', '?')} m from "
         f"the pole, heading noise {env.get('heading_noise_deg', '?')} deg, goal offset {env.get('goal_offset', '?')} m; "
         f"radar {env.get('radar_size', '?')} x {env.get('radar_size', '?')} px over +-{env.get('radar_range', '?')} m.",
         f"- **Budgets**: GAIL {budgets.get('gail', '?'):,} and TRPO {budgets.get('trpo', '?'):,} environment steps per "
-        f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}.",
+        f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}"
+        + (f"; BC (beyond the study) {budgets['bc']:,} minibatch updates on the demonstrations, no simulator."
+           if "bc" in budgets else "."),
         f"- **RL terminal values**: `usv.reward.absorbing: {usv.get('reward', {}).get('absorbing', '?')}` - a goal "
         "is worth 0 per step for ever after, a collision or leaving the area r_min / (1 - gamma) (-116 with the "
         "normalised reward). The study does not describe this; the ablation `trpo_no_absorbing` measures plain "
