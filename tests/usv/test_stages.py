@@ -64,17 +64,20 @@ def test_whole_usv_part_on_smoke_config(tmp_path):
                           usv, abl)
     ablations = (tmp_path / "rep" / "ablations.md").read_text()
     assert "| gail_demo_gap | IL | categorical_radar |" in ablations and "| trpo_no_absorbing | RL |" in ablations
-    assert len(rows) == 8
-    assert {r["verdict"] for r in rows} <= {"reproduced", "not reproduced", "inconclusive"}
+    assert len(rows) == 12  # 4 setups x (GAIL, TRPO, BC)
+    study = [r for r in rows if r["method"] != "bc"]
+    assert {r["verdict"] for r in study} <= {"reproduced", "not reproduced", "inconclusive"}
+    assert {r["verdict"] for r in rows if r["method"] == "bc"} == {"beyond the study"}
     assert all(r["n"] == 15 and 0 <= r["ci_low"] <= r["success"] <= r["ci_high"] <= 100 for r in rows)
     metrics = json.loads((tmp_path / "rep" / "metrics.json").read_text())
     assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is True
     assert metrics["gaussian_radar_IL"]["paper"] == 53.3
     table = (tmp_path / "rep" / "table.md").read_text()
-    assert "normalised, G = exp" in table and table.count("| gaussian_radar |") == 2
+    assert "normalised, G = exp" in table and table.count("| gaussian_radar |") == 3 and "| gaussian_radar | BC |" in table
     assert "Fisher" in table and "scripted helmsman" in table and "5 runs" in table
     assert (tmp_path / "rep" / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 9
+    assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 13
+    assert metrics["gaussian_radar_BC"]["paper"] is None and metrics["gaussian_radar_BC"]["fisher_p"] is None
 
 
 def test_same_config_and_seed_give_identical_records(tmp_path):
