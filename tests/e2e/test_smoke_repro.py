@@ -136,11 +136,11 @@ def test_usv_report_holds_numbers(smoke_repo):
     assert metrics["expert_success"] == 100.0  # the scripted expert clears every validation start
     setups = ("gaussian_positional", "categorical_positional", "gaussian_radar", "categorical_radar")
     for setup in setups:
-        for method in ("IL", "RL"):
+        for method in ("IL", "RL", "BC"):
             m = metrics[f"{setup}_{method}"]
             assert 0.0 <= m["ci_low"] <= m["success"] <= m["ci_high"] <= 100.0
     table = (repo / "reports/usv/table.md").read_text()
-    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 8
+    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 12  # IL, RL, BC
     assert (repo / "reports/usv/paths.png").stat().st_size > 5000
 
 
