@@ -80,6 +80,10 @@ def qualitative_claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return claims
 
 
+def _p(p: float) -> str:
+    return f"{p:.3f}" if np.isfinite(p) else "-"
+
+
 def _paper(r: dict) -> str:
     return "-" if r["paper"] is None else f"{r['paper']:.1f} ({r['paper_k']}/15)"
 
@@ -118,7 +122,7 @@ def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level
         lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {_ci(r)} ({r['k']}/{r['n']}) | "
                      f"{', '.join(map(str, r['per_seed']))} | {r['lenient']:.1f} | {_ci(r.get('sampled'))} | "
                      f"{_ci(r.get('extended'))} | {_ci(r.get('shifted'))} | {_paper(r)} | "
-                     f"{r['fisher_p']:.3f} | **{r['verdict']}** | {r['collisions']} | {r['min_pole_worst']:.1f} |")
+                     f"{_p(r['fisher_p'])} | **{r['verdict']}** | {r['collisions']} | {r['min_pole_worst']:.1f} |")
     expert = evaluation["expert"]
     fp = expert.get("success_first_pass", expert["success"])
     lines += ["", f"Scripted expert on the same starts: {100 * np.mean(fp):.1f} % first-pass success "
