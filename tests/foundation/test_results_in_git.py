@@ -65,6 +65,6 @@ def test_a_fresh_clone_misses_only_cached_outputs(tmp_path):
                     # a cached output, or a directory dependency that holds cached outputs
                     # (data/scenes, models), is absent or incomplete until `dvc pull`/`repro`
                     holds_cached = path in cached or any(c.startswith(path.rstrip("/") + "/") for c in cached)
-                    if not (what in ("deleted", "modified") and holds_cached):
+                    if not (what in ("deleted", "modified", "not in cache") and holds_cached):
                         wrong.append((stage, kind, path, what))
     assert not wrong, f"a fresh clone differs from dvc.lock beyond missing cached outputs: {wrong[:8]}"
