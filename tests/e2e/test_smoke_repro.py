@@ -152,7 +152,8 @@ def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
         status = json.loads(_dvc(repo, "status", "--json"))
         changed = set(status)
         assert "train@il1-0" in changed
-        assert changed <= {"train@il1-0", "evaluate@il1-0", "report"}, changed
+        # check_params reruns on any params change; its stamp does not change, so nothing else follows
+        assert changed <= {"check_params", "train@il1-0", "evaluate@il1-0", "report"}, changed
     finally:
         (repo / "params.yaml").write_text(before)
 
