@@ -30,11 +30,13 @@ stages:
       - pipeline/usv/algorithms/bc.py
       - pipeline/usv/algorithms/fisher.py
       - pipeline/usv/algorithms/gail.py
+      - pipeline/usv/algorithms/registry.py
       - pipeline/usv/algorithms/trpo.py
       - pipeline/usv/env.py
       - pipeline/usv/evaluate.py
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
+      - pipeline/usv/variants.py
     params:
       - params.yaml:
     outs:

@@ -16,11 +16,14 @@ a positive number, a bad report or USV option is refused in one line naming the 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 import yaml
+
+from pipeline.common.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF_DIR = ROOT / "conf"
@@ -62,6 +65,52 @@ def write_params(path: Path, overrides: Sequence[str] = (), *, check: bool = Fal
 OPEN_MAPPINGS = ("schedules", "usv.ablations.variants", "encoder.options", "scenes")
 
 
+# The range of every number in params.yaml outside the configuration dataclasses, which declare
+# their own (``RANGES``); a list is checked element by element. Rules: pipeline.common.params.RULES.
+SECTION_RANGES = {
+    "scenes.miniworld.seed": ">=0", "scenes.miniworld.image_size": ">=1", "scenes.miniworld.fov_deg": ">0",
+    "scenes.miniworld.cam_height": ">0", "scenes.grid.seed": ">=0", "scenes.grid.image_size": ">=1",
+    "scenes.grid.specs.*.width": ">=1", "scenes.grid.specs.*.height": ">=1",
+    "scenes.grid.specs.*.obstacle_fraction": "[0,1)",
+    "encoder.batch_size": ">=1", "encoder.options.dim": ">=1", "encoder.options.seed": ">=0",
+    "train.seeds": ">=0", "train.datasets_seed": ">=0",
+    "experts.all_pairs_max_states": ">=0",
+    "splits.seed": ">=0", "splits.num_eval_targets": ">=1", "splits.num_starts": ">=1", "splits.num_train_targets": ">=1",
+    "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
+    "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1", "generalisation.starts_per_target": ">=1",
+    "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1", "generalisation.traces_per_scene": ">=0",
+    "report.bootstrap": ">=1",
+    "usv.seed": ">=0", "usv.seeds": ">=0", "usv.ablations.seeds": ">=0", "usv.train.total_steps.*": ">=1",
+    "usv.train.torch_threads": ">=1", "usv.evaluate.n_episodes": ">=1", "usv.evaluate.*_seed": ">=0",
+    "usv.evaluate.*.n_episodes": ">=1", "usv.evaluate.*.seed": ">=0", "usv.evaluate.*.heading_noise_deg": ">=0",
+    "usv.evaluate.*.goal_offset": ">=0", "usv.report.ci_level": "(0,1)",
+}
+
+
+def _range_errors(params: dict[str, Any]) -> list[str]:
+    from fnmatch import fnmatchcase
+
+    from pipeline.common.params import check_range
+
+    out = []
+
+    def walk(node: Any, key: str) -> None:
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(v, f"{key}.{k}" if key else str(k))
+            return
+        for pattern, rule in SECTION_RANGES.items():
+            if fnmatchcase(key, pattern):
+                try:
+                    check_range(node, rule, key)
+                except ConfigError as e:
+                    out.append(str(e))
+                return
+
+    walk({k: v for k, v in params.items() if k != "schedules"}, "")
+    return out
+
+
 def _unknown_keys(params: Any, reference: Any, where: str = "") -> list[str]:
     if where.strip(".") in OPEN_MAPPINGS or not isinstance(params, dict) or not isinstance(reference, dict):
         return []
@@ -90,7 +139,11 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
     if isinstance(reference, bool):
         ok = isinstance(params, bool)
         want = "true or false"
-    elif isinstance(reference, (int, float)):
+    elif isinstance(reference, int):
+        ok = isinstance(params, (int, float)) and not isinstance(params, bool) and math.isfinite(params) \
+            and params == int(params)
+        want = "a whole number"
+    elif isinstance(reference, float):
         ok = isinstance(params, (int, float)) and not isinstance(params, bool) and math.isfinite(params)
         want = "a finite number"
     elif isinstance(reference, str):
@@ -136,20 +189,29 @@ def _hydra_message(e: Exception) -> str:
     return text.splitlines()[0] if text else type(e).__name__
 
 
+@functools.lru_cache(maxsize=8)
+def _defaults(choices: tuple[str, ...]) -> dict[str, Any]:
+    """The default composition for these group choices (read only; cached: Hydra takes ~0.1 s)."""
+    return compose(choices)
+
+
 def check_params(params: dict[str, Any]) -> None:
     """Refuse a configuration the stages would refuse later (after DVC deleted their outputs),
     with the stages' own validators; raises :class:`pipeline.common.params.ConfigError` (one line)."""
-    from pipeline.common.params import ConfigError
     from pipeline.nav.schedule import parse_schedule, train_config
 
-    defaults = compose([f"{k}={v}" for k, v in _group_choices(params).items()])
+    defaults = _defaults(tuple(f"{k}={v}" for k, v in _group_choices(params).items()))
     unknown = _unknown_keys(params, defaults)
     if unknown:
         raise ConfigError(f"unknown key(s) {', '.join(unknown[:5])}: not in conf/ (a misspelling, or an option "
                           "that does not exist)")
-    bad = _type_errors(params, defaults)
+    bad = _type_errors(params, defaults) or _range_errors(params)
     if bad:
         raise ConfigError(bad[0])
+    weights = (params.get("encoder", {}).get("options") or {}).get("weights")
+    if weights and not Path(weights).is_file():
+        raise ConfigError(f"encoder.options.weights: {weights} not found; the {params['encoder'].get('name')} "
+                          "encoder loads its weights from there (nothing is downloaded)")
     try:
         train = train_config(params.get("train"))
         for name in params["train"]["schedule_names"]:
@@ -173,6 +235,16 @@ def check_params(params: dict[str, Any]) -> None:
             usvlib.demo_gap_config(u)
             for setup in u.get("setups", []):
                 usvlib.parse_setup(setup)
+            from pipeline.usv.variants import variant_config
+
+            for name in (u.get("ablations") or {}).get("variants") or {}:
+                try:
+                    method, cfg = variant_config(u, name)
+                    for kind in ("radar", "positional"):
+                        usvlib.env_config(cfg, kind)
+                except ConfigError as e:  # name the variant whose `set` gave the bad value
+                    where = f"usv.ablations.variants.{name}"
+                    raise type(e)(str(e) if str(e).startswith(where) else f"{where}.set: {e}") from None
     except ConfigError:
         raise
     except (TypeError, ValueError, OverflowError) as e:  # a dataclass's own check: one line, as ConfigError

@@ -49,29 +49,83 @@ def reject_unknown_keys(given, valid, *, where: str) -> None:
         raise ConfigError(f"{where}: unknown key '{unknown[0]}'; valid: {', '.join(sorted(valid))}")
 
 
+# The range of a number, as a dataclass declares it beside its fields
+# (``RANGES: ClassVar[dict[str, str]] = {"lr": ">0", ...}``) or the config check lists it for the
+# plain sections of params.yaml. A list or tuple value has every element checked.
+RULES = {
+    ">0": (lambda v: v > 0, "> 0"),
+    ">=0": (lambda v: v >= 0, ">= 0"),
+    ">=1": (lambda v: v >= 1, ">= 1"),
+    "[0,1]": (lambda v: 0 <= v <= 1, "in [0, 1]"),
+    "[0,1)": (lambda v: 0 <= v < 1, "in [0, 1)"),
+    "(0,1]": (lambda v: 0 < v <= 1, "in (0, 1]"),
+    "(0,1)": (lambda v: 0 < v < 1, "in (0, 1)"),
+}
+
+
+def check_range(value: Any, rule: str, key: str) -> None:
+    """Refuse ``value`` (a number, a list of numbers, or None where a default may stand for it)
+    outside ``rule`` (a key of :data:`RULES`), naming ``key`` and the valid range."""
+    import math
+
+    test, text = RULES[rule]
+    for v in value if isinstance(value, (list, tuple)) else [value]:
+        if v is None:
+            continue
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and test(v)
+        if not ok:
+            raise ConfigError(f"{key}: {v!r}; must be a finite number {text}")
+
+
+def _cast(value: Any, default: Any, key: str) -> Any:
+    """``value`` as the type of ``default`` (int, float, bool, tuple), refusing what does not fit."""
+    import math
+
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}: {value!r}; expected a list")
+        return tuple(value)
+    if isinstance(default, bool):
+        return bool(value)
+    if isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{key}: {value!r}; expected a number") from None
+        if not math.isfinite(value):
+            raise ConfigError(f"{key}: {value!r}; expected a finite number")
+        if isinstance(default, int):
+            if value != int(value):
+                raise ConfigError(f"{key}: {value!r}; expected a whole number")
+            return int(value)
+        return float(value)
+    return value
+
+
 def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **overrides: Any) -> Any:
     """``cls`` from the mapping ``data`` (a config section at ``where``): unknown keys refused by
-    name, values cast to the type of each field's default, nested dataclasses built the same way,
-    missing keys left at their defaults; ``overrides`` are set as given."""
+    name, values cast to the type of each field's default and checked against the class's
+    ``RANGES``, nested dataclasses built the same way, missing keys left at their defaults;
+    ``overrides`` are set as given."""
     data = dict(data or {})
     fields = {f.name: f for f in dataclasses.fields(cls)}
     reject_unknown_keys(data, fields, where=where)
+    ranges = getattr(cls, "RANGES", {})
     kw = {}
     for name, value in data.items():
         default = fields[name].default
         if dataclasses.is_dataclass(default):
             kw[name] = build_dataclass(type(default), value, f"{where}.{name}")
-        elif isinstance(default, tuple):
-            kw[name] = tuple(value)
-        elif isinstance(default, bool):
-            kw[name] = bool(value)
-        elif isinstance(default, int) and not isinstance(default, bool):
-            kw[name] = int(value)
-        elif isinstance(default, float):
-            kw[name] = float(value)
-        else:
-            kw[name] = value
-    return cls(**kw, **overrides)
+            continue
+        kw[name] = _cast(value, default, f"{where}.{name}")
+        if name in ranges:
+            check_range(kw[name], ranges[name], f"{where}.{name}")
+    try:
+        return cls(**kw, **overrides)
+    except ConfigError as e:  # a cross-field check of the class: name the section
+        message = str(e)
+        raise type(e)(message if message.startswith(where) else f"{where}: {message}") from None
 
 
 def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:

@@ -18,11 +18,12 @@ start state four times and each step shifts in the newest state.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import numpy as np
 import torch
 
+from pipeline.common.errors import InputError
 from pipeline.nav.model import HISTORY
 
 
@@ -40,9 +41,9 @@ class NavScene:
     def __post_init__(self) -> None:
         n = self.graph.shape[0]
         if self.features.shape[0] != n:
-            raise ValueError(f"scene {self.name}: features have {self.features.shape[0]} rows, graph {n}")
+            raise InputError(f"scene {self.name}: features have {self.features.shape[0]} rows, graph {n}")
         if self.train_dist.shape != (len(self.train_targets), n):
-            raise ValueError(f"scene {self.name}: train_dist shape {self.train_dist.shape}, expected "
+            raise InputError(f"scene {self.name}: train_dist shape {self.train_dist.shape}, expected "
                              f"({len(self.train_targets)}, {n})")
         if len(self.train_targets) == 0:
             raise ValueError(f"scene {self.name}: no training targets")
@@ -71,7 +72,9 @@ class SceneSet:
     def __post_init__(self) -> None:
         dims = {s.features.shape[1] for s in self.scenes}
         if len(dims) != 1:
-            raise ValueError(f"scenes have different feature sizes {sorted(dims)}; one network needs one D")
+            sizes = ", ".join(f"{s.name}: {s.features.shape[1]}" for s in self.scenes)
+            raise InputError(f"data/scenes: the scenes trained together have different feature sizes ({sizes}); "
+                             "one network needs one size: build every scene with the same encoder")
         sizes = [s.graph.shape[0] for s in self.scenes]
         offs = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self.features = torch.from_numpy(np.concatenate([s.features for s in self.scenes]).astype(np.float32))
@@ -117,6 +120,8 @@ class SceneSet:
 
 @dataclass(frozen=True)
 class EnvConfig:
+    RANGES: ClassVar[dict[str, str]] = {"max_episode_steps": ">=1"}  # the rewards may take any sign
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
     goal_reward: float = 10.0
     """reward on the step that reaches the target (original: +10)"""
     step_reward: float = -0.01

@@ -18,7 +18,7 @@ policies and is biased towards short episodes (long ones end later, or never wit
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import numpy as np
 import torch
@@ -32,6 +32,8 @@ from pipeline.nav.model import SiameseActorCritic
 
 @dataclass(frozen=True)
 class MonitorConfig:
+    RANGES: ClassVar[dict[str, str]] = {"points": ">=0", "starts_per_target": ">=1", "max_steps": ">=1", "seed": ">=0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
     points: int = 10
     """measurements per training phase, evenly spaced in its budget, plus one before training (0: off)"""
     starts_per_target: int = 10

@@ -16,7 +16,7 @@ Everything is checked, with the valid options named, before training starts.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 from pipeline.common.params import ConfigError, build_dataclass, reject_unknown_keys
 from pipeline.nav.algorithms.a2c import A2CConfig, RMSPropConfig
@@ -78,8 +78,8 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
             raise ConfigError(f"{at}.budget: expected exactly one of {', '.join(BUDGET_KINDS)}; got {dict(budget)}")
         kind = kinds[0]
         value = budget[kind]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise ConfigError(f"{at}.budget.{kind}: must be a positive number, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
+            raise ConfigError(f"{at}.budget.{kind}: must be a finite positive number, got {value!r}")
         if kind == "seconds":
             phases.append(Phase(algorithm, None, float(value)))
         else:
@@ -103,6 +103,9 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
 # -- the train config ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainConfig:
+    RANGES: ClassVar[dict[str, str]] = {"frames_per_unit": ">=1", "samples_per_unit": ">=1", "hidden": ">=1", "checkpoint_every_s": ">0",
+                 "checkpoint_every_updates": ">=0", "log_every_updates": ">=1"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
     frames_per_unit: int = 300_000
     """environment steps in one DRL budget unit (the study: one hour of DRL)"""
     samples_per_unit: int | None = None

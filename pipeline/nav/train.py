@@ -26,6 +26,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import torch
 
+from pipeline.common.errors import InputError
 from pipeline.common.io import atomic_path
 from pipeline.nav.algorithms.a2c import linear_lr
 from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
@@ -295,7 +296,15 @@ def save_model(path: str | os.PathLike, model: SiameseActorCritic, meta: dict[st
 
 def load_model(path: str | os.PathLike) -> SiameseActorCritic:
     """Rebuild a network saved by :func:`save_model` (for the evaluate stage)."""
-    ck = torch.load(Path(path), weights_only=False)
-    model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
-    model.load_state_dict(ck["state_dict"])
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such model file (train it first: dvc repro)")
+    try:
+        ck = torch.load(path, weights_only=False)
+        model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
+        model.load_state_dict(ck["state_dict"])
+    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
+        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: "
+                         f"{str(exc).strip().splitlines()[0][:100] if str(exc).strip() else 'no detail'}); "
+                         "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>)") from None
     return model  # float32 throughout: evaluation never uses the training precision

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -59,6 +59,7 @@ N_BINS = 40
 # End codes stored per episode: 0 running / truncated by the step cap.
 END_NONE, END_GOAL, END_COLLISION, END_BOUNDS = 0, 1, 2, 3
 END_NAMES = {END_NONE: "timeout", END_GOAL: "goal", END_COLLISION: "collision", END_BOUNDS: "out_of_bounds"}
+OBS_HIGH = 10.0  # upper bound of every observation entry: distances are in units of 100 m
 MIN_RADAR_SIZE = 7  # the policy's 7x7 stride-4 convolution needs at least 7 pixels
 
 
@@ -66,9 +67,18 @@ class SetupError(ConfigError):
     """An unknown setup, observation kind, action type, or an unusable option value."""
 
 
+class ActionError(ValueError):
+    """An action or a reset the simulator cannot take: not finite, the wrong shape, not a bin."""
+
+
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """Simulator constants. Defaults are the documented values of the module docstring."""
+    RANGES: ClassVar[dict[str, str]] = {"dt": ">0", "speed": ">0", "tau": ">0", "goal_distance": ">0", "goal_radius": ">0",
+                 "collision_radius": ">=0", "bounds_radius": ">0", "max_steps": ">=1", "start_min": ">0",
+                 "start_max": ">0", "heading_noise_deg": ">=0", "goal_offset": ">=0", "radar_size": ">=1",
+                 "radar_range": ">0", "radar_blob": ">0", "yaw_time_constant": ">=0", "max_yaw_rate_deg": ">=0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     dt: float = 1.0  # seconds per step
     speed: float = 5.0  # m/s, constant (about 10 knots)
@@ -104,8 +114,16 @@ class EnvConfig:
                              f"{self.max_yaw_rate_deg} must be finite and >= 0")
         if len(self.current) != 2 or not all(math.isfinite(float(c)) for c in self.current):
             raise SetupError(f"usv.env.current: {self.current!r}; expected two finite numbers (m/s east, north)")
-        if not 0 < self.start_min <= self.start_max:
-            raise SetupError(f"need 0 < start_min <= start_max, got {self.start_min}, {self.start_max}")
+        if not 0 < self.start_min <= self.start_max < self.bounds_radius:
+            raise SetupError(f"need 0 < start_min <= start_max < bounds_radius, got {self.start_min}, "
+                             f"{self.start_max}, {self.bounds_radius}")
+        # the observation declares distances / 100 <= OBS_HIGH: the farthest a goal can be from a
+        # vessel still inside the bounds must fit (otherwise observations leave the declared space)
+        farthest = self.bounds_radius + self.start_max + self.goal_distance + self.goal_offset
+        if farthest / 100.0 > OBS_HIGH:
+            raise SetupError(f"goal_distance {self.goal_distance} m: a goal can be {farthest:.0f} m from a vessel "
+                             f"inside bounds_radius {self.bounds_radius} m, beyond the {100 * OBS_HIGH:.0f} m the "
+                             "observation space declares; use a smaller goal_distance, start_max or bounds_radius")
 
     @property
     def gain(self) -> float:
@@ -192,6 +210,11 @@ class USVBatch:
     def reset(self, scenario: Scenario, index: np.ndarray | None = None) -> None:
         """Place vessels ``index`` (all when None) at the scenario's starts (len(scenario)==len(index))."""
         idx = np.arange(self.n) if index is None else np.asarray(index)
+        for name in ("start", "heading", "goal"):
+            value = np.asarray(getattr(scenario, name), dtype=np.float64)
+            want = (len(idx), 2) if name != "heading" else (len(idx),)
+            if value.shape != want or not np.isfinite(value).all():
+                raise ActionError(f"reset: scenario {name} {value.tolist()!r}; expected finite numbers of shape {want}")
         self.pos[idx] = scenario.start
         self.heading[idx] = scenario.heading
         self.yaw_rate[idx] = 0.0
@@ -236,8 +259,11 @@ class USVBatch:
         (an ended vessel is not moved again until it is reset).
         """
         cfg = self.cfg
-        u = np.radians(np.clip(np.asarray(action_deg, dtype=np.float64).reshape(self.n),
-                               -MAX_ADJUST_DEG, MAX_ADJUST_DEG))
+        deg = np.asarray(action_deg, dtype=np.float64)
+        if deg.size != self.n or not np.isfinite(deg).all():
+            raise ActionError(f"step: action {np.asarray(action_deg).tolist()!r}; expected {self.n} finite heading "
+                              "adjustment(s) in degrees (values beyond +-30 are clipped)")
+        u = np.radians(np.clip(deg.reshape(self.n), -MAX_ADJUST_DEG, MAX_ADJUST_DEG))
         if cfg.yaw_time_constant > 0:
             turn = self._yaw_inertia(cfg.gain * u / cfg.dt)
         else:
@@ -283,6 +309,8 @@ def gaussian(x: np.ndarray, sigma: float, normalised: bool) -> np.ndarray:
 @dataclasses.dataclass(frozen=True)
 class RewardConfig:
     """Hand-made reward of the pure-RL baseline: r = -2 G(|pU-pO|; sO) - 1 + G(|pU-pG|; sG)."""
+    RANGES: ClassVar[dict[str, str]] = {"sigma_obstacle": ">0", "sigma_goal": ">0", "obstacle_weight": ">=0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     sigma_obstacle: float = 5.0  # m
     sigma_goal: float = 100.0  # m
@@ -328,8 +356,8 @@ class USVEnv(gym.Env):
             raise SetupError(f"unknown action_type '{action_type}'; valid: {', '.join(ACTION_TYPES)}")
         self.cfg, self.action_type, self.reward_cfg = cfg, action_type, reward
         self.batch = USVBatch(cfg, 1)
-        # image pixels in [0, 1]; r/100 <= 10 (bounds 250 m + goal); sin, cos in [-1, 1]
-        high = np.full(cfg.obs_dim, 10.0, dtype=np.float32)
+        # image pixels in [0, 1]; r/100 <= OBS_HIGH (checked by EnvConfig); sin, cos in [-1, 1]
+        high = np.full(cfg.obs_dim, OBS_HIGH, dtype=np.float32)
         low = -np.ones(cfg.obs_dim, dtype=np.float32)
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         if action_type == "gaussian":
@@ -348,9 +376,13 @@ class USVEnv(gym.Env):
 
     def step(self, action):
         if self.action_type == "categorical":
+            if not (isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.size == 1
+                                                               and np.issubdtype(action.dtype, np.integer))) \
+                    or isinstance(action, bool) or not 0 <= int(action) < N_BINS:
+                raise ActionError(f"step: categorical action {action!r}; expected an integer bin in 0..{N_BINS - 1}")
             deg = bin_to_degrees(np.asarray([int(action)]))
         else:
-            deg = np.asarray(action, dtype=np.float64).reshape(1)
+            deg = np.asarray(action, dtype=np.float64)  # None becomes nan and is refused by the batch
         end, term, trunc = self.batch.step(deg)
         reward = float(self.reward_cfg(self.batch.pos, self.batch.goal)[0])
         info = {"min_pole_distance": float(self.batch.min_pole[0])}
@@ -413,8 +445,28 @@ SETUPS = {
     "gaussian_radar": ("gaussian", "radar"),
     "categorical_radar": ("categorical", "radar"),
 }
+
+
 def parse_setup(setup: str) -> tuple[str, str]:
     """``'gaussian_radar'`` -> ``('gaussian', 'radar')``; raises naming the valid setups."""
     if setup not in SETUPS:
         raise SetupError(f"unknown setup '{setup}'; valid: {', '.join(SETUPS)}")
     return SETUPS[setup]
+
+
+def make_env(setup: str, reward: RewardConfig = RewardConfig(), **env_options: Any) -> USVEnv:
+    """The gymnasium environment of one of the study's :data:`SETUPS`; ``env_options`` are
+    :class:`EnvConfig` fields (checked there)."""
+    action_type, obs_kind = parse_setup(setup)
+    return USVEnv(EnvConfig(obs_kind=obs_kind, **env_options), action_type, reward)
+
+
+def env_id(setup: str) -> str:
+    """``gymnasium.make(env_id("gaussian_radar"))`` builds that setup (registered on import)."""
+    return f"pipeline/USV-{setup}-v0"
+
+
+for _setup in SETUPS:
+    if env_id(_setup) not in gym.registry:
+        gym.register(env_id(_setup), entry_point=make_env, kwargs={"setup": _setup},
+                     max_episode_steps=None, disable_env_checker=False)

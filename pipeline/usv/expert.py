@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -44,6 +45,9 @@ class DemonstrationError(InputError):
 @dataclasses.dataclass(frozen=True)
 class ExpertConfig:
     """Variability of the scripted expert (see the module docstring)."""
+    RANGES: ClassVar[dict[str, str]] = {"n_trajectories": ">=1", "clearance_min": ">0", "clearance_max": ">0",
+                 "lookahead_min": ">0", "lookahead_max": ">0", "gain_min": ">0", "gain_max": ">0", "noise_deg": ">=0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     n_trajectories: int = 35
     clearance_min: float = 15.0

@@ -48,10 +48,28 @@ def _dvc(repo: Path, *args: str) -> str:
     return proc.stdout
 
 
+# The graph CI runs: the smoke profile with one DAgger schedule of three, two USV setups of four
+# (both action types, both observation kinds) and two ablations of seven. Every kind of stage
+# still runs, in about half the time of the whole smoke graph; each schedule, setup and ablation
+# has its own unit tests.
+SMOKE = ("profile=smoke", "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il1_dagger1]",
+         "usv.setups=[gaussian_positional,categorical_radar]",
+         *(f"~usv.ablations.variants.{v}" for v in ("gail_no_absorbing", "gail_demo_gap", "trpo_unnormalised",
+                                                    "trpo_no_absorbing", "gail_inertia_current")))
+SCHEDULES = {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "il1_dagger1"}
+SETUPS = ("gaussian_positional", "categorical_radar")
+
+
+def _smoke(*overrides: str) -> list[str]:
+    """:data:`SMOKE` with ``overrides``; one that sets a key SMOKE sets replaces it (Hydra refuses two)."""
+    keys = {o.split("=")[0].lstrip("+~") for o in overrides}
+    return [o for o in SMOKE if o.split("=")[0].lstrip("+~") not in keys] + list(overrides)
+
+
 def _init_smoke_repo(repo: Path, overrides: tuple[str, ...] = ()) -> Path:
     """A git repository holding the project with smoke params, committed (dvclive needs a commit)."""
     _copy_repo(repo)
-    write_params(repo / "params.yaml", ["profile=smoke", *overrides])
+    write_params(repo / "params.yaml", _smoke(*overrides))
     git = ["git", "-c", "user.name=smoke", "-c", "user.email=smoke@localhost"]
     subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
     subprocess.run([*git, "add", "-A"], cwd=repo, check=True, capture_output=True)
@@ -100,7 +118,7 @@ def test_reports_hold_numbers(smoke_repo):
 
     table = pd.read_csv(repo / "reports/table1.csv", index_col=0)
     assert table.loc["drl1", "mean"] == pytest.approx(100.0)
-    for sched in ("il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1", "dagger2", "il1_dagger1", "random"):
+    for sched in (*(SCHEDULES - {"drl1"}), "random"):
         assert np.isfinite(table.loc[sched, "mean"]) and table.loc[sched, "mean"] > 0
     # the oracle walks shortest paths: far fewer steps than any learned or random policy
     assert table.loc["oracle", "mean"] < table.loc["random", "mean"]
@@ -122,8 +140,7 @@ def test_reports_hold_numbers(smoke_repo):
     assert "BC acc" in index and "held out" in index and "len/sp" in index and "learning_curves.png" in index
     # the evaluation-vs-training-time curves: every schedule, both probes, the random walk's level
     curves = pd.read_csv(repo / "reports/learning_curves.csv")
-    assert set(curves.schedule) == {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1", "dagger2",
-                                    "il1_dagger1"}
+    assert set(curves.schedule) == SCHEDULES
     dagger = json.loads((repo / "models/il1_dagger1/seed0/phases.json").read_text())["phases"]
     assert [p["algorithm"] for p in dagger] == ["bc", "dagger"] and 0.0 <= dagger[1]["final_accuracy"] <= 1.0
     assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
@@ -134,13 +151,12 @@ def test_usv_report_holds_numbers(smoke_repo):
     repo, _ = smoke_repo
     metrics = json.loads((repo / "reports/usv/metrics.json").read_text())
     assert metrics["expert_success"] == 100.0  # the scripted expert clears every validation start
-    setups = ("gaussian_positional", "categorical_positional", "gaussian_radar", "categorical_radar")
-    for setup in setups:
+    for setup in SETUPS:
         for method in ("IL", "RL", "BC"):
             m = metrics[f"{setup}_{method}"]
             assert 0.0 <= m["ci_low"] <= m["success"] <= m["ci_high"] <= 100.0
     table = (repo / "reports/usv/table.md").read_text()
-    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 12  # IL, RL, BC
+    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 3 * len(SETUPS)
     assert (repo / "reports/usv/paths.png").stat().st_size > 5000
 
 
@@ -148,7 +164,7 @@ def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()
     try:
-        write_params(repo / "params.yaml", ["profile=smoke", "schedules.il1.phases=[{algorithm: il, budget: {units: 2}}]"])
+        write_params(repo / "params.yaml", _smoke("schedules.il1.phases=[{algorithm: il, budget: {units: 2}}]"))
         status = json.loads(_dvc(repo, "status", "--json"))
         changed = set(status)
         assert "train@il1-0" in changed
@@ -184,9 +200,9 @@ def test_a_new_schedule_is_an_override_not_code(smoke_repo):
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()
     try:
-        write_params(repo / "params.yaml", [
-            "profile=smoke", "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]",
-            "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il3]"])
+        write_params(repo / "params.yaml", _smoke(
+            "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]",
+            "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il1_dagger1,il3]"))
         status = json.loads(_dvc(repo, "status", "--json"))
         assert {"train@il3-0", "evaluate@il3-0"} <= set(status), sorted(status)
         _dvc(repo, "repro", "train@il3-0")
@@ -215,7 +231,7 @@ def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
     repo, _ = smoke_repo
     a = (repo / "params.yaml").read_text()
     try:
-        write_params(repo / "params.yaml", ["profile=smoke", "train.drl.lr=0.002"])
+        write_params(repo / "params.yaml", _smoke("train.drl.lr=0.002"))
         out_b = _dvc(repo, "repro", "--glob", "train@*")
         ran = out_b.count("Running stage 'train@")
         assert ran >= 4, out_b[-2000:]  # every schedule with a DRL phase
@@ -254,7 +270,7 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(tmp_pa
     # is per stage, and the test is about the mechanism
     repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), (
         "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1", "usv.setups=[gaussian_positional]",
-        "usv.ablations.setups=[gaussian_positional]"))
+        "usv.ablations.setups=[gaussian_positional]", "~usv.ablations.variants.gail_outcome_absorbing"))
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
                            "--workdir", str(tmp_path_factory.mktemp("fanout_work"))],
                           cwd=repo, env=_env(), capture_output=True, text=True)

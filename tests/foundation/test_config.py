@@ -84,7 +84,7 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     ("usv.env.dt=nan", "usv.env.dt: nan; expected a finite number"),
     ("schedules.il1.phases=[{algorithm: ppo, budget: {units: 1}}]", "unknown algorithm 'ppo'"),
     ("schedules.il1.phases=[]", "schedules.il1.phases: expected a non-empty list"),
-    ("schedules.drl1.phases=[{algorithm: drl, budget: {units: -1}}]", "budget.units: must be a positive number"),
+    ("schedules.drl1.phases=[{algorithm: drl, budget: {units: -1}}]", "budget.units: must be a finite positive number"),
     ("report.interval=percentile", "report.interval: 'percentile'; valid: t, bootstrap"),
     ("usv.gail.absorbing=maybe", "usv.gail.absorbing: 'maybe'; valid: single, outcome, none"),
 ])

@@ -1,5 +1,6 @@
 """The batched environment: lookups, blocked moves, rewards, history, resets, cap."""
 
+import pytest
 import torch
 
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
@@ -45,3 +46,10 @@ def test_offsets_global_ids():
     env = NavEnv(ss, 4, EnvConfig(), torch.Generator().manual_seed(1))
     assert (env.target[:4] == 4).all() and (env.target[4:] == 5).all()
     assert (env.state[4:] >= 6).all() and (env.state[:4] < 4).all()
+
+
+def test_scenes_of_different_feature_sizes_are_refused_naming_each():
+    from pipeline.common.errors import InputError
+
+    with pytest.raises(InputError, match=r"different feature sizes \(corridor: 16, other: 8\)"):
+        SceneSet([NavScene.from_scene(corridor_scene(), [4]), NavScene.from_scene(corridor_scene(dim=8, name="other"), [0])])

@@ -43,7 +43,7 @@ def same(a, b):
 @pytest.mark.parametrize("phases,needle", [
     ([{"algorithm": "ppo", "budget": {"frames": 10}}], "valid: a2c, bc, dagger, drl, il"),
     ([{"algorithm": "drl"}], "needs a budget, one of: frames, units, seconds"),
-    ([{"algorithm": "drl", "budget": {"frames": -5}}], "must be a positive number"),
+    ([{"algorithm": "drl", "budget": {"frames": -5}}], "must be a finite positive number"),
     ([{"algorithm": "bc", "budget": {"hours": 1}}], "exactly one of frames, units, seconds"),
     ([], "non-empty list"),
 ])
@@ -260,3 +260,26 @@ def test_a_schedule_keeps_its_name_whatever_its_algorithms_are_called():
     for algo in ("drl", "a2c", "bc", "il", "dagger"):
         s = sched([{"algorithm": algo, "budget": {"frames": 10}}], name="my_schedule")
         assert s.name == "my_schedule" and s.phases[0].algorithm in ("drl", "bc", "dagger")
+
+
+@pytest.mark.parametrize("damage", ["missing", "empty", "truncated", "not_a_model"])
+def test_an_unreadable_model_file_is_one_error_naming_it(tmp_path, damage):
+    from pipeline.common.errors import InputError
+    from pipeline.nav.train import load_model, save_model
+
+    ss, data = tiny_setup()
+    result = run_schedule(sched([{"algorithm": "bc", "budget": {"frames": 32}}]), ss, data, tiny_cfg(), seed=1)
+    path = tmp_path / "model.pt"
+    save_model(path, result.model)
+    assert load_model(path).hidden == result.model.hidden
+    if damage == "missing":
+        path.unlink()
+    elif damage == "empty":
+        path.write_bytes(b"")
+    elif damage == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    else:
+        torch.save({"weights": 1}, path)
+    with pytest.raises(InputError, match=f"^{path}: ") as err:
+        load_model(path)
+    assert "\n" not in str(err.value)

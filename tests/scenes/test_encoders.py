@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from pipeline.common.errors import ConfigError
 from pipeline.scenes.encoders import ENCODERS, ResNet50, get_encoder
 
 torch.set_num_threads(1)
@@ -44,7 +45,7 @@ def test_efficientnet_lite0_weights_are_real():
 
 def test_resnet50_missing_weights_names_the_path(tmp_path):
     missing = tmp_path / "nope" / "resnet50.pth"
-    with pytest.raises(FileNotFoundError, match=str(missing)):
+    with pytest.raises(ConfigError, match=str(missing)):
         get_encoder("resnet50", weights=missing)
     with pytest.raises(ValueError, match="weights"):
         get_encoder("resnet50")

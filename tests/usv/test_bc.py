@@ -52,8 +52,11 @@ def test_training_reproduces_the_demonstrations(action_type):
 
 
 def test_bad_settings_are_named():
-    with pytest.raises(SetupError, match="usv.bc"):
-        bc.BCConfig(batch_size=0)
+    from pipeline import usv as usvlib
+    from pipeline.common.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^usv\.bc\.batch_size: 0; must be"):
+        usvlib.bc_config({"bc": {"batch_size": 0}})
     with pytest.raises(SetupError, match="total_steps.bc"):
         bc.learn(Actor(6, None, "gaussian"), np.zeros((4, 6), np.float32), np.zeros(4), "gaussian", bc.BCConfig(), 0,
                  torch.Generator())

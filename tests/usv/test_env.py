@@ -158,3 +158,59 @@ def test_bad_options_are_named():
         EnvConfig(radar_size=6)
     with pytest.raises(SetupError, match="unknown obs_kind 'lidar'"):
         EnvConfig(obs_kind="lidar")
+
+
+@pytest.mark.parametrize("setup", ["gaussian_positional", "categorical_positional", "gaussian_radar",
+                                   "categorical_radar"])
+def test_gymnasium_make_builds_each_setup_and_it_passes_the_checker(setup):
+    import gymnasium as gym
+
+    from pipeline.usv.env import env_id
+
+    env = gym.make(env_id(setup), radar_size=16)
+    assert (env.unwrapped.action_type, env.unwrapped.cfg.obs_kind) == parse_setup(setup)
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("action", [40, -1, 3.7, np.float64(3.0), True, None, "3", np.array([1, 2])])
+def test_a_categorical_action_must_be_one_integer_bin(action):
+    from pipeline.usv.env import ActionError
+
+    env = USVEnv(EnvConfig(obs_kind="positional"), "categorical")
+    env.reset(seed=0)
+    with pytest.raises(ActionError, match="expected an integer bin in 0..39"):
+        env.step(action)
+    env.step(np.int64(39))  # the last bin is fine, and so is a numpy integer
+    env.step(0)
+
+
+@pytest.mark.parametrize("action", [np.array([np.nan]), None, np.array([np.inf]), [1.0, 2.0]])
+def test_a_non_finite_or_missing_gaussian_action_is_refused_and_the_state_kept(action):
+    from pipeline.usv.env import ActionError
+
+    env = USVEnv(EnvConfig(obs_kind="positional"), "gaussian")
+    env.reset(seed=0)
+    heading = env.batch.heading.copy()
+    with pytest.raises(ActionError, match="finite heading adjustment"):
+        env.step(action)
+    assert np.array_equal(env.batch.heading, heading) and np.isfinite(env.batch.heading).all()
+    env.step(np.array([45.0]))  # beyond the range is clipped to +-30 degrees, as a Box action space allows
+    assert np.isfinite(env.batch.heading).all()
+
+
+@pytest.mark.parametrize("field", ["start", "heading", "goal"])
+def test_a_reset_to_a_non_finite_scenario_is_refused(field):
+    from pipeline.usv.env import ActionError
+
+    env = USVEnv(EnvConfig(obs_kind="positional"), "gaussian")
+    scen = scenario_from_polar(EnvConfig(), np.array([80.0]), np.array([0.0]))
+    bad = scen._replace(**{field: np.full_like(getattr(scen, field), np.nan)})
+    with pytest.raises(ActionError, match=f"scenario {field}"):
+        env.reset(seed=0, options={"scenario": bad})
+
+
+def test_a_goal_beyond_the_declared_observation_space_is_refused():
+    with pytest.raises(SetupError, match="observation space declares"):
+        EnvConfig(goal_distance=900.0)
+    with pytest.raises(SetupError, match="start_max < bounds_radius"):
+        EnvConfig(bounds_radius=90.0)

@@ -20,7 +20,7 @@ epoch visits every sample once. Budget frames count samples.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 import torch
@@ -33,6 +33,8 @@ from pipeline.nav.model import SiameseActorCritic
 
 @dataclass(frozen=True)
 class BCConfig:
+    RANGES: ClassVar[dict[str, str]] = {"batch_size": ">=1", "lr": ">0", "grad_clip_norm": ">=0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
     batch_size: int = 4096
     """samples per minibatch (one scene per minibatch)"""
     lr: float = 1e-3

@@ -14,6 +14,7 @@ seeded generator; the budget ``train.total_steps.bc`` counts minibatch updates. 
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -23,6 +24,8 @@ from pipeline.usv.env import MAX_ADJUST_DEG, SetupError, degrees_to_bin
 
 @dataclasses.dataclass(frozen=True)
 class BCConfig:
+    RANGES: ClassVar[dict[str, str]] = {"batch_size": ">=1", "lr": ">0", "log_every": ">=1"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
     batch_size: int = 256
     """expert pairs per minibatch"""
     lr: float = 1e-3
@@ -30,10 +33,6 @@ class BCConfig:
     log_every: int = 50
     """one log record per this many updates"""
 
-    def __post_init__(self) -> None:
-        if self.batch_size < 1 or not self.lr > 0 or self.log_every < 1:
-            raise SetupError(f"usv.bc: batch_size {self.batch_size} and log_every {self.log_every} must be >= 1, "
-                             f"lr {self.lr} > 0")
 
 
 def targets(actions_deg: np.ndarray, action_type: str) -> torch.Tensor:

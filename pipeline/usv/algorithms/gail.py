@@ -40,6 +40,7 @@ Logits are clipped to +-``logit_clip`` so that ``f`` and the absorbing values st
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -56,6 +57,8 @@ ABSORBING = ("single", "outcome", "none")
 @dataclasses.dataclass(frozen=True)
 class GAILConfig:
     """GAIL hyperparameters (the policy step uses :class:`pipeline.usv.algorithms.trpo.TRPOConfig`)."""
+    RANGES: ClassVar[dict[str, str]] = {"d_lr": ">0", "d_epochs": ">=1", "d_batch": ">=1", "logit_clip": ">0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     reward_form: str = "positive"  # see the module docstring
     d_lr: float = 3e-4  # discriminator Adam learning rate

@@ -18,7 +18,7 @@ is given the best absorbing reward ``r_max = 0`` and a collision or leaving the 
 from __future__ import annotations
 
 import dataclasses
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -31,6 +31,10 @@ from pipeline.usv.env import END_GOAL, END_NONE, SetupError
 @dataclasses.dataclass(frozen=True)
 class TRPOConfig:
     """TRPO hyperparameters."""
+    RANGES: ClassVar[dict[str, str]] = {"n_envs": ">=1", "n_steps": ">=1", "gamma": "[0,1]", "gae_lambda": "[0,1]", "max_kl": ">0",
+                 "cg_iters": ">=1", "cg_damping": ">=0", "fisher_subsample": ">=1", "line_search_steps": ">=1",
+                 "line_search_shrink": "(0,1)", "vf_lr": ">0", "vf_epochs": ">=1", "vf_batch": ">=1", "value_scale": ">0"}
+    """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     n_envs: int = 16  # vessels stepped together
     n_steps: int = 128  # steps per vessel per iteration (batch = n_envs * n_steps)
