@@ -7,7 +7,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup system-deps browser-deps vega repro test bench plots params clean-venv
+.PHONY: setup system-deps browser-deps vega repro test bench plots params exp-show clean-venv
 
 setup: $(STAMP) system-deps vega
 
@@ -45,6 +45,12 @@ bench: setup
 # Every DVC plot on one offline page: dvc_plots/index.html (Vega from .cache/vega, no CDN).
 plots: setup
 	DVC="$(abspath $(VENV))/bin/dvc" bash scripts/plots.sh
+
+# `dvc exp show` with only the headline columns (hundreds otherwise: every run's training log):
+# Table 1 averages, success rates and claims, the USV success rates, and the budgets.
+EXP_KEEP := ^(claims_|table1_average_steps|success_rate|expert_success|.*_(IL|RL|BC)\.success$$|train\.(seeds|frames_per_unit|samples_per_unit|drl\.lr|bc\.lr)$$|splits\.num_train_targets$$|usv\.seeds$$)
+exp-show: setup
+	$(VENV)/bin/dvc exp show --drop '.*' --keep '$(EXP_KEEP)' $(ARGS)
 
 clean-venv:
 	rm -rf $(VENV)

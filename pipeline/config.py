@@ -10,7 +10,10 @@ a positive number, a bad report or USV option is refused in one line naming the 
 ``params.yaml`` keeps its previous content.
 
 ``dvc exp run -S key=value`` does the same composition through DVC's Hydra integration
-(``.dvc/config``: ``hydra.enabled``), so both paths give the same params.yaml content.
+(``.dvc/config``: ``hydra.enabled``), so both paths give the same params.yaml content. DVC
+composes only ``hydra.config_name`` plus its own ``-S`` overrides, so choosing a profile here
+also records ``config_<profile>`` there (in the untracked ``.dvc/config.local``): an experiment
+then keeps the profile the workspace was set to instead of silently starting a full-size run.
 """
 
 from __future__ import annotations
@@ -257,12 +260,41 @@ def _group_choices(params: dict[str, Any]) -> dict[str, str]:
     return {"scenes": source} if source else {}
 
 
-def is_stale(path: Path, overrides: Sequence[str] = ()) -> bool:
+def profiles(conf_dir: Path = CONF_DIR) -> list[str]:
+    return sorted(p.stem for p in (conf_dir / "profile").glob("*.yaml"))
+
+
+def primary_config(overrides: Sequence[str]) -> str:
+    """The primary config that composes like ``overrides``' profile: ``config``, or
+    ``config_<profile>`` (``conf/config_<profile>.yaml``: ``config`` with that profile chosen)."""
+    chosen = [o.split("=", 1)[1] for o in overrides if o.lstrip("+").startswith("profile=")]
+    return f"config_{chosen[-1]}" if chosen and chosen[-1] not in ("", "null") else "config"
+
+
+def pin_profile(overrides: Sequence[str], dvc_dir: Path = ROOT / ".dvc") -> str:
+    """Make ``dvc exp run -S ...`` keep the profile just chosen: DVC's Hydra integration composes
+    ``hydra.config_name``, set here in the workspace's untracked ``.dvc/config.local``."""
+    from dvc.config import Config
+
+    name = primary_config(overrides)
+    with Config(str(dvc_dir)).edit("local") as conf:
+        if name == "config":
+            conf.get("hydra", {}).pop("config_name", None)  # back to .dvc/config's `config`
+        else:
+            conf.setdefault("hydra", {})["config_name"] = name
+    return name
+
+
+def is_stale(path: Path, overrides: Sequence[str] | None = None) -> bool:
+    """Whether ``path`` differs from the composition of ``overrides``; without overrides, from
+    the defaults and from every profile (a promoted experiment of a profile is current)."""
     if not path.exists():
         return True
     with open(path) as fh:
         current = yaml.safe_load(fh)
-    return current != compose(overrides)
+    if overrides is not None:
+        return current != compose(overrides)
+    return all(current != compose(o) for o in [[], *([f"profile={p}"] for p in profiles())])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -272,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="only check that --out is up to date")
     args = parser.parse_args(argv)
     if args.check:
-        if is_stale(args.out, args.overrides):
+        if is_stale(args.out, args.overrides or None):
             print(f"{args.out} is stale: regenerate it with `python -m pipeline.config`", file=sys.stderr)
             return 1
         print(f"{args.out} is up to date with conf/")
@@ -291,6 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {_hydra_message(e)}; {args.out} left as it was", file=sys.stderr)
         return 2
     print(f"wrote {args.out}")
+    if args.out.resolve() == (ROOT / "params.yaml").resolve() and (ROOT / ".dvc").is_dir():
+        name = pin_profile(args.overrides)
+        print(f"`dvc exp run -S ...` now composes conf/{name}.yaml plus its own overrides (.dvc/config.local)")
     return 0
 
 

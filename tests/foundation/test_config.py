@@ -104,3 +104,40 @@ def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):
 
     assert main(["--out", str(tmp_path / "a.yaml"), "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]"]) == 0
     assert main(["--out", str(tmp_path / "b.yaml"), "profile=smoke"]) == 0
+
+
+@pytest.mark.parametrize("profile", [p.stem for p in (CONF_DIR / "profile").glob("*.yaml")])
+def test_each_profile_has_a_primary_config_dvc_can_compose(tmp_path, profile):
+    """`dvc exp run -S` composes `hydra.config_name` plus its own overrides: with the config that
+    `python -m pipeline.config profile=<p>` pins, an experiment keeps the profile."""
+    from dvc.utils.hydra import compose_and_dump
+
+    from pipeline.config import primary_config
+
+    name = primary_config([f"profile={profile}"])
+    assert (CONF_DIR / f"{name}.yaml").is_file(), f"conf/{name}.yaml: every profile needs its primary config"
+    out = tmp_path / "params.yaml"
+    compose_and_dump(out, str(CONF_DIR), None, name, str(ROOT), ["splits.num_starts=7"])
+    assert yaml.safe_load(out.read_text()) == compose([f"profile={profile}", "splits.num_starts=7"])
+    assert primary_config([]) == "config" and primary_config(["profile=null"]) == "config"
+
+
+def test_choosing_a_profile_pins_it_for_dvc_and_the_defaults_unpin_it(tmp_path):
+    from dvc.config import Config
+
+    from pipeline.config import pin_profile
+
+    dvc_dir = tmp_path / ".dvc"
+    dvc_dir.mkdir()
+    (dvc_dir / "config").write_text("[hydra]\n    enabled = true\n    config_name = config\n")
+    assert pin_profile(["profile=smoke", "train.hidden=8"], dvc_dir) == "config_smoke"
+    assert Config(str(dvc_dir))["hydra"]["config_name"] == "config_smoke"
+    assert pin_profile(["encoder=random_cnn"], dvc_dir) == "config"
+    assert Config(str(dvc_dir))["hydra"]["config_name"] == "config"  # .dvc/config's again
+
+
+def test_a_promoted_profile_run_is_current_but_a_hand_edit_is_not(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text(dump(compose(["profile=smoke"])))
+    assert not is_stale(path)
+    assert is_stale(path, ["profile=smoke", "splits.num_starts=7"])
