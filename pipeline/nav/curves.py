@@ -11,7 +11,8 @@ from pipeline.nav.algorithms.registry import ALGORITHMS
 
 
 def plot_curves(path: str | os.PathLike, history: Sequence[dict[str, Any]], phases: Sequence[dict[str, Any]],
-                title: str) -> None:
+                title: str) -> list[str]:
+    """Draw the curves to ``path``; returns the legend's labels (one per algorithm drawn)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -40,3 +41,4 @@ def plot_curves(path: str | os.PathLike, history: Sequence[dict[str, Any]], phas
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=90)
     plt.close(fig)
+    return list(labels)

@@ -145,6 +145,7 @@ def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
 def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDataset], cfg: TrainConfig, seed: int, *,
                  resume_path: str | os.PathLike | None = None, interrupt_after_updates: int | None = None,
                  on_record: Callable[[dict[str, Any]], None] | None = None,
+                 on_quality: Callable[[dict[str, Any]], None] | None = None,
                  monitor: Callable[[SiameseActorCritic], dict[str, float]] | None = None) -> RunResult:
     """Train ``schedule`` from seed ``seed``; resume from ``resume_path`` if it holds a matching
     checkpoint, and keep it up to date. Returns the model, per-phase records and the log.
@@ -154,7 +155,10 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     end); its time is not counted as training time. With a monitor, a phase's ``final_*`` keys
     come from its last measurement: ``final_episode_length`` (mean length on the training
     targets), ``final_length_ratio``, ``final_success``, ``final_accuracy`` (BC accuracy on the
-    training samples) and ``final_heldout_accuracy`` (on the unseen targets' samples)."""
+    training samples) and ``final_heldout_accuracy`` (on the unseen targets' samples).
+
+    ``on_record`` and ``on_quality`` see every log record and every measurement as it is made (a
+    resumed run first replays the ones its checkpoint holds), e.g. to write a live training log."""
     from pipeline.common.progress import bar as tqdm
 
     gen = torch.Generator().manual_seed(int(seed))
@@ -183,8 +187,14 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     def measure(pi: int, algorithm: str, seconds: float) -> None:
         quality.append({"frames": global_frames, "seconds": round(seconds, 3), "phase": pi, "algorithm": algorithm,
                         **monitor(model)})
+        if on_quality:
+            on_quality(quality[-1])
     if ck:
         model.load_state_dict(ck["model"])
+        for rec in history if on_record else ():
+            on_record(rec)
+        for rec in quality if on_quality else ():
+            on_quality(rec)
     if points and not quality:
         measure(0, schedule.phases[0].algorithm, 0.0)
 

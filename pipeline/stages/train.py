@@ -3,7 +3,8 @@
     python -m pipeline.stages.train --schedule il1_drl1 --seed 0
         -> models/il1_drl1/seed0/model.pt      the network (pipeline.nav.train.load_model)
         -> models/il1_drl1/seed0/phases.json   per phase: algorithm, budget, frames, updates, wall seconds
-        -> models/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames
+        -> models/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames,
+                                               written as training runs (`dvc plots show` draws it mid-run)
         -> models/il1_drl1/seed0/curves.png    episode length, return and loss over frames
 
 Reads ``scenes.names``, ``train`` and ``schedules.<schedule>``; everything is validated before
@@ -85,6 +86,38 @@ def build_monitor(scenes: SceneSet, bc_data: Sequence, cfg: TrainConfig, splits_
         accuracy={"bc_train": AccuracyProbe(scenes, train_bc), "bc_heldout": AccuracyProbe(scenes, tuple(heldout))})
 
 
+def log_entries(rec: dict[str, Any], kind: str) -> list[tuple[str, float]]:
+    """What the training log (dvclive) shows of one record, by metric name: a trainer's averages
+    (``kind="history"``) or a monitor's measurement (``"quality"``, means over scenes)."""
+    if kind == "history":
+        entries = [(f"{rec['algorithm']}/{k}", v) for k, v in rec.items()
+                   if k not in ("frames", "phase", "algorithm", "updates") and isinstance(v, (int, float))]
+    else:
+        entries = [(f"quality/{k.replace('/', '_')}", v) for k, v in rec.items()
+                   if k == "seconds" or (k.count("/") == 1 and k.split("/")[1] in ("ratio", "success", "accuracy"))]
+    return [(name, v) for name, v in entries if not (isinstance(v, float) and not math.isfinite(v))]
+
+
+class LiveLog:
+    """The training log written while training runs, so `dvc plots show` draws a run in progress
+    (DVC reads it without waiting for `dvc repro`'s lock); :func:`write_outputs` rewrites it whole
+    when training ends."""
+
+    def __init__(self, path: Path) -> None:
+        import dvclive
+
+        self.live = dvclive.Live(dir=str(path), save_dvc_exp=False, dvcyaml=False)
+
+    def record(self, rec: dict[str, Any], kind: str = "history") -> None:
+        self.live.step = int(rec["frames"])
+        for name, v in log_entries(rec, kind):
+            self.live.log_metric(name, v, plot=True)
+        self.live.next_step()
+
+    def quality(self, rec: dict[str, Any]) -> None:
+        self.record(rec, "quality")
+
+
 def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainConfig, seed: int,
                   monitor: Monitor | None = None) -> None:
     import dvclive
@@ -93,22 +126,14 @@ def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainCo
             "frames_per_unit": cfg.frames_per_unit, "samples_per_unit": cfg.samples_per_unit}
     save_model(out / "model.pt", result.model, meta)
     timeline: dict[int, list[tuple[str, float]]] = {}
-    for rec in result.history:
-        for k, v in rec.items():
-            if k in ("frames", "phase", "algorithm", "updates") or not isinstance(v, (int, float)):
-                continue
-            timeline.setdefault(int(rec["frames"]), []).append((f"{rec['algorithm']}/{k}", v))
-    for rec in result.quality:  # the monitor's means over scenes, against frames and training seconds
-        for k, v in rec.items():
-            if k == "seconds" or (k.count("/") == 1 and k.split("/")[1] in ("ratio", "success", "accuracy")):
-                timeline.setdefault(int(rec["frames"]), []).append((f"quality/{k.replace('/', '_')}", v))
-    with atomic_path(out / "dvclive", directory=True) as tmp:
+    for kind, records in (("history", result.history), ("quality", result.quality)):
+        for rec in records:
+            timeline.setdefault(int(rec["frames"]), []).extend(log_entries(rec, kind))
+    with atomic_path(out / "dvclive", directory=True) as tmp:  # the whole log, in frame order
         live = dvclive.Live(dir=str(tmp), save_dvc_exp=False, dvcyaml=False)
         for frames in sorted(timeline):
             live.step = frames
             for name, v in timeline[frames]:
-                if isinstance(v, float) and not math.isfinite(v):
-                    continue
                 live.log_metric(name, v, plot=True)
             live.next_step()
         live.summary.update({"frames": result.phases[-1]["end_frames"],
@@ -148,7 +173,9 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
     monitor = build_monitor(scenes, bc_data, cfg, root / "data/splits", root / "data/experts") \
         if cfg.monitor.points else None
     resume = root / "models/.resume" / schedule_name / f"seed{seed}.pt"
-    result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor)
+    live = LiveLog(root / "models" / schedule_name / f"seed{seed}" / "dvclive")
+    result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor,
+                          on_record=live.record, on_quality=live.quality)
     write_outputs(root / "models" / schedule_name / f"seed{seed}", result, schedule, cfg, seed, monitor)
     resume.unlink(missing_ok=True)
     return result

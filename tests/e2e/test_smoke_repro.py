@@ -174,27 +174,47 @@ def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
         (repo / "params.yaml").write_text(before)
 
 
+def _outputs(repo: Path) -> dict[str, bytes]:
+    """Every output file of the smoke run (cached or not) by path."""
+    return {str(p.relative_to(repo)): p.read_bytes() for d in ("data", "models", "evaluations", "reports")
+            for p in sorted((repo / d).rglob("*")) if p.is_file() and ".resume" not in p.parts}
+
+
+BAD = [  # (what a user might write into params.yaml, the text the one-line refusal must hold)
+    (lambda t: t.replace("  drl:\n", "  drl:\n    no_such_key: 1\n", 1), "no_such_key"),
+    (lambda t: t.replace("  hidden: 64\n", "  hidden: 0\n", 1), "train.hidden: 0"),
+    (lambda t: t.replace("num_starts: 5\n", "num_starts: 2.5\n", 1), "splits.num_starts: 2.5"),
+    (lambda t: t.replace("algorithm: il\n", "algorithm: ppo\n", 1), "unknown algorithm 'ppo'"),
+]
+
+
 def test_a_bad_setting_stops_repro_before_any_output_is_deleted(smoke_repo):
-    """The check_params stage runs first: a bad value stops `dvc repro` in one line, and the
-    outputs of the stages that read it (here every train stage's model) are still there."""
+    """The check_params stage runs first: each bad value stops `dvc repro` in one line, and every
+    output of the good run, cached or not, is still there and unchanged."""
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()
-    model = repo / "models/drl1/seed0/model.pt"
-    md5 = model.read_bytes()
+    outputs = _outputs(repo)
+    refused = 0
     try:
-        bad = before.replace("  drl:\n", "  drl:\n    no_such_key: 1\n", 1)
-        assert bad != before
-        (repo / "params.yaml").write_text(bad)
-        proc = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=repo, env=_env(), capture_output=True,
-                              text=True)
-        assert proc.returncode != 0
-        assert "no_such_key" in proc.stderr + proc.stdout and "Running stage 'check_params'" in proc.stdout
-        assert "train@" not in proc.stdout  # nothing after the check ran
-        assert model.read_bytes() == md5
+        for edit, message in BAD:
+            bad = edit(before)
+            assert bad != before, message
+            (repo / "params.yaml").write_text(bad)
+            proc = subprocess.run([sys.executable, "-m", "dvc", "repro"], cwd=repo, env=_env(), capture_output=True,
+                                  text=True)
+            errors = [line for line in proc.stderr.splitlines() if line.startswith("error: ")]
+            assert proc.returncode != 0 and "Running stage 'check_params'" in proc.stdout
+            assert len(errors) == 1 and message in errors[0], proc.stderr[-2000:]
+            assert "train@" not in proc.stdout  # nothing after the check ran
+            refused += 1
     finally:
         (repo / "params.yaml").write_text(before)
+    damaged = [k for k, v in _outputs(repo).items() if outputs.get(k) != v] + sorted(set(outputs) - set(_outputs(repo)))
+    print(f"{len(BAD)} kinds tried, {refused} refused, {len(damaged)} outputs damaged")
+    assert not damaged, damaged[:10]
     out = _dvc(repo, "repro")  # the check passes again and writes the same stamp: nothing else reruns
     assert "Running stage" not in out.replace("Running stage 'check_params'", ""), out
+
 
 def test_a_new_schedule_is_an_override_not_code(smoke_repo):
     repo, _ = smoke_repo

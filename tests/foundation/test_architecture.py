@@ -50,28 +50,12 @@ def test_the_scanner_sees_a_stage_import(tmp_path):
 
 
 def test_every_nav_algorithm_is_drawn_with_its_label(tmp_path):
-    import matplotlib
-
     from pipeline.nav.algorithms.registry import ALGORITHMS
     from pipeline.nav.curves import plot_curves
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     history = [{"frames": f, "algorithm": name, "loss": 1.0 / (f + 1)} for name in ALGORITHMS for f in (0, 1)]
-    seen = []
-    real_close = plt.close
-
-    def keep(fig=None):
-        seen.extend(fig.axes[2].get_legend_handles_labels()[1])
-        real_close(fig)
-
-    plt.close = keep
-    try:
-        plot_curves(tmp_path / "c.png", history, [{"end_frames": 1}], "t")
-    finally:
-        plt.close = real_close
-    assert seen == [a.label for a in ALGORITHMS.values()]
+    labels = plot_curves(tmp_path / "c.png", history, [{"end_frames": 1}], "t")
+    assert labels == [a.label for a in ALGORITHMS.values()] and (tmp_path / "c.png").stat().st_size > 1000
 
 
 @pytest.mark.parametrize("name", ["gail", "trpo", "bc"])

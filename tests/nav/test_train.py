@@ -283,3 +283,31 @@ def test_an_unreadable_model_file_is_one_error_naming_it(tmp_path, damage):
     with pytest.raises(InputError, match=f"^{path}: ") as err:
         load_model(path)
     assert "\n" not in str(err.value)
+
+
+def test_the_training_log_is_written_while_training_runs_and_equals_the_final_one(tmp_path):
+    # `dvc plots show` during `dvc repro` draws the rows written so far; the log written at the end
+    # holds the same rows (the live one is replaced whole)
+    from pipeline.stages.train import LiveLog, write_outputs
+
+    ss, data = tiny_setup()
+    s = sched([{"algorithm": "bc", "budget": {"frames": 160}}, {"algorithm": "drl", "budget": {"frames": 400}}])
+    out = tmp_path / "run"
+    live = LiveLog(out / "dvclive")
+    rows_seen = []
+
+    def record(rec):
+        live.record(rec)
+        tsv = out / "dvclive/plots/metrics" / rec["algorithm"] / "loss.tsv"
+        rows_seen.append((rec["algorithm"], len(tsv.read_text().splitlines()) - 1))
+
+    result = run_schedule(s, ss, data, tiny_cfg(), seed=1, on_record=record)
+    n_bc = sum(1 for a, _ in rows_seen if a == "bc")
+    assert [n for a, n in rows_seen if a == "bc"] == list(range(1, n_bc + 1)) and n_bc >= 3
+    assert [n for a, n in rows_seen if a == "drl"] == list(range(1, len(rows_seen) - n_bc + 1))
+    live_rows = {p.relative_to(out / "dvclive"): [r.split("\t")[1:] for r in p.read_text().splitlines()]
+                 for p in (out / "dvclive/plots").rglob("*.tsv")}
+    write_outputs(out, result, s, tiny_cfg(), 1)
+    final_rows = {p.relative_to(out / "dvclive"): [r.split("\t")[1:] for r in p.read_text().splitlines()]
+                  for p in (out / "dvclive/plots").rglob("*.tsv")}
+    assert live_rows == final_rows  # step and value columns (the first is a timestamp)

@@ -29,6 +29,7 @@ from pipeline.nav.algorithms.a2c import RMSPropConfig, make_optimizer, optimizer
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.scenes.graph import unpack_mask
 
 
 @dataclass(frozen=True)
@@ -56,10 +57,6 @@ def optimal_set_loss(logits: torch.Tensor, optimal: torch.Tensor) -> torch.Tenso
     return (torch.logsumexp(logits, 1) - torch.logsumexp(masked, 1)).mean()
 
 
-def bits_to_mask(bits: torch.Tensor) -> torch.Tensor:
-    return ((bits.long()[:, None] >> torch.arange(4)) & 1).bool()
-
-
 class BC:
     """One IL phase's state: the data (global state ids), epoch plan and optimizer."""
 
@@ -75,7 +72,7 @@ class BC:
             off = int(scenes.offsets[i])
             self.hist.append(torch.from_numpy(d.history.astype(np.int64) + off))
             self.target.append(torch.from_numpy(d.target.astype(np.int64) + off))
-            self.optimal.append(bits_to_mask(torch.from_numpy(d.optimal)))
+            self.optimal.append(torch.from_numpy(unpack_mask(d.optimal)))
         self.opt = make_optimizer(model.parameters(), cfg.optimizer, cfg.rmsprop, 1e-8, "train.bc")
         self.plan: np.ndarray = np.zeros((0, 3), np.int64)  # rows (scene, start, stop) into perms
         self.perms: list[np.ndarray] = []
@@ -127,5 +124,5 @@ def optimal_action_rate(model: SiameseActorCritic, scenes: SceneSet, data: BCDat
     tgt = torch.from_numpy(data.target.astype(np.int64) + off)
     z = model.trunk_sparse(scenes.features, hist, tgt)
     logits, _ = model.heads[scene](z)
-    opt = bits_to_mask(torch.from_numpy(data.optimal))
+    opt = torch.from_numpy(unpack_mask(data.optimal))
     return float(opt.gather(1, logits.argmax(1, keepdim=True)).float().mean())
