@@ -87,6 +87,21 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     ("schedules.drl1.phases=[{algorithm: drl, budget: {units: -1}}]", "budget.units: must be a finite positive number"),
     ("report.interval=percentile", "report.interval: 'percentile'; valid: t, bootstrap"),
     ("usv.gail.absorbing=maybe", "usv.gail.absorbing: 'maybe'; valid: single, outcome, none"),
+    # numbers out of their declared range (tests/foundation/test_ranges.py sets every one)
+    ("train.frames_per_unit=-2000", "train.frames_per_unit: -2000"),  # not a schedule's budget
+    ("train.hidden=0", "train.hidden: 0"),
+    ("train.drl.num_envs_per_scene=0", "train.drl.num_envs_per_scene: 0"),
+    ("train.drl.lr=-0.1", "train.drl.lr: -0.1"),
+    ("train.drl.gamma=1.5", "train.drl.gamma: 1.5; must be a finite number in [0, 1]"),
+    ("splits.num_starts=2.5", "splits.num_starts: 2.5; expected a whole number"),
+    ("usv.env.max_steps=0", "usv.env.max_steps: 0"),
+    ("usv.train.total_steps.gail=0", "usv.train.total_steps.gail: 0"),
+    ("usv.env.goal_distance=1e9", "beyond the 1000 m the observation space declares"),
+    ("usv.report.ci_level=1.5", "usv.report.ci_level: 1.5"),
+    ("schedules.il1.phases=[{algorithm: il, budget: {units: inf}}]", "schedules.il1.phases[0].budget.units"),
+    ("encoder=resnet50", "encoder.options.weights: data/weights/resnet50.pth not found"),
+    ("usv.ablations.variants.trpo_inertia_current.set.env.yaw_time_constant=-1",
+     "usv.ablations.variants.trpo_inertia_current.set: usv.env.yaw_time_constant: -1.0; must be"),
 ])
 def test_bad_configuration_is_refused_in_one_line_and_params_kept(tmp_path, capsys, override, message):
     from pipeline.config import main

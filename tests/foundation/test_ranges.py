@@ -60,33 +60,6 @@ def test_every_number_has_a_range_and_a_value_outside_it_is_refused_by_name(prof
     assert len(refused) > 100
 
 
-@pytest.mark.parametrize("override, key", [
-    ("train.frames_per_unit=-2000", "train.frames_per_unit: -2000"),  # not a schedule's budget
-    ("train.hidden=0", "train.hidden: 0"),
-    ("train.drl.num_envs_per_scene=0", "train.drl.num_envs_per_scene: 0"),
-    ("train.drl.lr=-0.1", "train.drl.lr: -0.1"),
-    ("train.drl.gamma=1.5", "train.drl.gamma: 1.5; must be a finite number in [0, 1]"),
-    ("splits.num_starts=2.5", "splits.num_starts: 2.5; expected a whole number"),
-    ("usv.env.max_steps=0", "usv.env.max_steps: 0"),
-    ("usv.train.total_steps.gail=0", "usv.train.total_steps.gail: 0"),
-    ("usv.env.goal_distance=1e9", "beyond the 1000 m the observation space declares"),
-    ("usv.report.ci_level=1.5", "usv.report.ci_level: 1.5"),
-    ("schedules.il1.phases=[{algorithm: il, budget: {units: inf}}]", "schedules.il1.phases[0].budget.units"),
-    ("encoder=resnet50", "encoder.options.weights: data/weights/resnet50.pth not found"),
-    ("usv.ablations.variants.trpo_inertia_current.set.env.yaw_time_constant=-1",
-     "usv.ablations.variants.trpo_inertia_current.set: usv.env.yaw_time_constant: -1.0; must be"),
-])
-def test_bad_values_are_one_line_naming_the_key(tmp_path, capsys, override, key):
-    from pipeline.config import main
-
-    out = tmp_path / "params.yaml"
-    out.write_text("previous: content\n")
-    assert main(["--out", str(out), override]) == 2
-    err = capsys.readouterr().err.strip()
-    assert key in err and len(err.splitlines()) == 1, err
-    assert out.read_text() == "previous: content\n"
-
-
 def test_a_zero_that_means_off_is_accepted():
     params = compose()
     for key, value in (("train.monitor.points", 0), ("train.checkpoint_every_updates", 0),
