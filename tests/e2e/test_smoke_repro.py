@@ -27,7 +27,10 @@ def _copy_repo(dst: Path) -> None:
                            capture_output=True, text=True).stdout.split()
     for rel in files:
         src = ROOT / rel
-        if not src.is_file() or rel.startswith(("data/", "models/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
+        # the canonical run's results (and its dvc.lock, 136 stages of the default params) are not
+        # the smoke run's; DVC also rewrites the whole lock after every stage, ~7 s for that one
+        if not src.is_file() or rel == "dvc.lock" or \
+                rel.startswith(("data/", "models/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
             continue
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, dst / rel)
@@ -48,15 +51,15 @@ def _dvc(repo: Path, *args: str) -> str:
     return proc.stdout
 
 
-# The graph CI runs: the smoke profile with one DAgger schedule of three, two USV setups of four
+# The graph CI runs: the smoke profile with one DAgger schedule of three (the one the plots draw), two USV setups of four
 # (both action types, both observation kinds) and two ablations of seven. Every kind of stage
 # still runs, in about half the time of the whole smoke graph; each schedule, setup and ablation
 # has its own unit tests.
-SMOKE = ("profile=smoke", "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il1_dagger1]",
+SMOKE = ("profile=smoke", "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,dagger1]",
          "usv.setups=[gaussian_positional,categorical_radar]",
          *(f"~usv.ablations.variants.{v}" for v in ("gail_no_absorbing", "gail_demo_gap", "trpo_unnormalised",
                                                     "trpo_no_absorbing", "gail_inertia_current")))
-SCHEDULES = {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "il1_dagger1"}
+SCHEDULES = {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1"}  # dvc.yaml's overlays draw these
 SETUPS = ("gaussian_positional", "categorical_radar")
 
 
@@ -141,8 +144,8 @@ def test_reports_hold_numbers(smoke_repo):
     # the evaluation-vs-training-time curves: every schedule, both probes, the random walk's level
     curves = pd.read_csv(repo / "reports/learning_curves.csv")
     assert set(curves.schedule) == SCHEDULES
-    dagger = json.loads((repo / "models/il1_dagger1/seed0/phases.json").read_text())["phases"]
-    assert [p["algorithm"] for p in dagger] == ["bc", "dagger"] and 0.0 <= dagger[1]["final_accuracy"] <= 1.0
+    dagger = json.loads((repo / "models/dagger1/seed0/phases.json").read_text())["phases"]
+    assert [p["algorithm"] for p in dagger] == ["dagger"] and 0.0 <= dagger[0]["final_accuracy"] <= 1.0
     assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
     assert (curves.random_walk > 1.0).all() and (curves.groupby(["schedule", "seed"]).seconds.max() > 0).all()
 
@@ -209,11 +212,16 @@ def test_a_bad_setting_stops_repro_before_any_output_is_deleted(smoke_repo):
             refused += 1
     finally:
         (repo / "params.yaml").write_text(before)
-    damaged = [k for k, v in _outputs(repo).items() if outputs.get(k) != v] + sorted(set(outputs) - set(_outputs(repo)))
+    # check_params' own stamp is the one output DVC removes before the check runs; the next good
+    # repro writes it again, byte for byte (below), and nothing downstream can run without it
+    stamp = outputs.pop("data/params_checked")
+    after = _outputs(repo)
+    damaged = [k for k, v in outputs.items() if after.get(k) != v]
     print(f"{len(BAD)} kinds tried, {refused} refused, {len(damaged)} outputs damaged")
     assert not damaged, damaged[:10]
     out = _dvc(repo, "repro")  # the check passes again and writes the same stamp: nothing else reruns
     assert "Running stage" not in out.replace("Running stage 'check_params'", ""), out
+    assert _outputs(repo) == {**outputs, "data/params_checked": stamp}
 
 
 def test_a_new_schedule_is_an_override_not_code(smoke_repo):
@@ -222,7 +230,7 @@ def test_a_new_schedule_is_an_override_not_code(smoke_repo):
     try:
         write_params(repo / "params.yaml", _smoke(
             "+schedules.il3.phases=[{algorithm: il, budget: {units: 3}}]",
-            "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,il1_dagger1,il3]"))
+            "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,dagger1,il3]"))
         status = json.loads(_dvc(repo, "status", "--json"))
         assert {"train@il3-0", "evaluate@il3-0"} <= set(status), sorted(status)
         _dvc(repo, "repro", "train@il3-0")
@@ -246,20 +254,23 @@ def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
 
 
 def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
-    # config A (the smoke params), then B (another DRL lr: every train stage reruns), then A again:
-    # DVC restores A's training from the run-cache instead of training
+    # config A (the smoke params), then B (another DRL lr: every train stage with a DRL phase is
+    # stale; two of them, one pure and one mixed schedule, are rerun), then A again: DVC restores
+    # A's training from the run-cache instead of training
     repo, _ = smoke_repo
     a = (repo / "params.yaml").read_text()
+    stages = ("train@drl1-0", "train@il1_drl1-0")
     try:
         write_params(repo / "params.yaml", _smoke("train.drl.lr=0.002"))
-        out_b = _dvc(repo, "repro", "--glob", "train@*")
-        ran = out_b.count("Running stage 'train@")
-        assert ran >= 4, out_b[-2000:]  # every schedule with a DRL phase
+        stale = json.loads(_dvc(repo, "status", "--json"))
+        assert {"train@drl1-0", "train@drl2-0", "train@drl1_il1-0", "train@il1_drl1-0"} <= set(stale), sorted(stale)
+        out_b = _dvc(repo, "repro", *stages)
+        assert out_b.count("Running stage 'train@") == len(stages), out_b[-2000:]
     finally:
         (repo / "params.yaml").write_text(a)
-    out_a = _dvc(repo, "repro", "--glob", "train@*")
+    out_a = _dvc(repo, "repro", *stages)
     assert "Running stage 'train@" not in out_a, out_a[-2000:]
-    assert out_a.count("is cached - skipping run") >= ran, out_a[-2000:]
+    assert out_a.count("is cached - skipping run") >= len(stages), out_a[-2000:]
 
 
 def test_plots_page_draws_every_chart_in_chromium(smoke_repo, tmp_path):
