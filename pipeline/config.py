@@ -78,10 +78,11 @@ SECTION_RANGES = {
     "encoder.batch_size": ">=1", "encoder.options.dim": ">=1", "encoder.options.seed": ">=0",
     "train.seeds": ">=0", "train.datasets_seed": ">=0",
     "experts.all_pairs_max_states": ">=0",
-    "splits.seed": ">=0", "splits.num_eval_targets": ">=1", "splits.num_starts": ">=1", "splits.num_train_targets": ">=1",
-    "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
-    "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1", "generalisation.starts_per_target": ">=1",
-    "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1", "generalisation.traces_per_scene": ">=0",
+    "splits.seed": ">=0", "splits.num_eval_targets": ">=1", "splits.num_starts": ">=1",
+    "splits.num_train_targets": ">=1", "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
+    "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1",
+    "generalisation.starts_per_target": ">=1", "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1",
+    "generalisation.traces_per_scene": ">=0",
     "report.bootstrap": ">=1",
     "usv.seed": ">=0", "usv.seeds": ">=0", "usv.ablations.seeds": ">=0", "usv.train.total_steps.*": ">=1",
     "usv.train.torch_threads": ">=1", "usv.evaluate.n_episodes": ">=1", "usv.evaluate.*_seed": ">=0",
@@ -242,7 +243,7 @@ def check_params(params: dict[str, Any]) -> None:
 
             for name in (u.get("ablations") or {}).get("variants") or {}:
                 try:
-                    method, cfg = variant_config(u, name)
+                    _, cfg = variant_config(u, name)
                     for kind in ("radar", "positional"):
                         usvlib.env_config(cfg, kind)
                 except ConfigError as e:  # name the variant whose `set` gave the bad value

@@ -103,8 +103,10 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
 # -- the train config ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainConfig:
-    RANGES: ClassVar[dict[str, str]] = {"frames_per_unit": ">=1", "samples_per_unit": ">=1", "hidden": ">=1", "checkpoint_every_s": ">0",
-                 "checkpoint_every_updates": ">=0", "log_every_updates": ">=1"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "frames_per_unit": ">=1", "samples_per_unit": ">=1", "hidden": ">=1", "checkpoint_every_s": ">0",
+        "checkpoint_every_updates": ">=0", "log_every_updates": ">=1"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
     frames_per_unit: int = 300_000
     """environment steps in one DRL budget unit (the study: one hour of DRL)"""

@@ -314,7 +314,7 @@ def load_model(path: str | os.PathLike) -> SiameseActorCritic:
         model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
         model.load_state_dict(ck["state_dict"])
     except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
-        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: "
-                         f"{str(exc).strip().splitlines()[0][:100] if str(exc).strip() else 'no detail'}); "
+        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
+        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: {detail}); "
                          "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>)") from None
     return model  # float32 throughout: evaluation never uses the training precision

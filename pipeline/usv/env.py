@@ -74,10 +74,12 @@ class ActionError(ValueError):
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """Simulator constants. Defaults are the documented values of the module docstring."""
-    RANGES: ClassVar[dict[str, str]] = {"dt": ">0", "speed": ">0", "tau": ">0", "goal_distance": ">0", "goal_radius": ">0",
-                 "collision_radius": ">=0", "bounds_radius": ">0", "max_steps": ">=1", "start_min": ">0",
-                 "start_max": ">0", "heading_noise_deg": ">=0", "goal_offset": ">=0", "radar_size": ">=1",
-                 "radar_range": ">0", "radar_blob": ">0", "yaw_time_constant": ">=0", "max_yaw_rate_deg": ">=0"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "dt": ">0", "speed": ">0", "tau": ">0", "goal_distance": ">0", "goal_radius": ">0", "collision_radius": ">=0",
+        "bounds_radius": ">0", "max_steps": ">=1", "start_min": ">0", "start_max": ">0", "heading_noise_deg": ">=0",
+        "goal_offset": ">=0", "radar_size": ">=1", "radar_range": ">0", "radar_blob": ">0", "yaw_time_constant": ">=0",
+        "max_yaw_rate_deg": ">=0"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     dt: float = 1.0  # seconds per step
@@ -376,11 +378,10 @@ class USVEnv(gym.Env):
 
     def step(self, action):
         if self.action_type == "categorical":
-            if not (isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.size == 1
-                                                               and np.issubdtype(action.dtype, np.integer))) \
-                    or isinstance(action, bool) or not 0 <= int(action) < N_BINS:
+            index = np.asarray(action)  # an int, a numpy integer or a one-element integer array
+            if index.size != 1 or index.dtype.kind not in "iu" or not 0 <= int(index) < N_BINS:
                 raise ActionError(f"step: categorical action {action!r}; expected an integer bin in 0..{N_BINS - 1}")
-            deg = bin_to_degrees(np.asarray([int(action)]))
+            deg = bin_to_degrees(index.reshape(1))
         else:
             deg = np.asarray(action, dtype=np.float64)  # None becomes nan and is refused by the batch
         end, term, trunc = self.batch.step(deg)

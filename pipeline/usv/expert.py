@@ -45,8 +45,10 @@ class DemonstrationError(InputError):
 @dataclasses.dataclass(frozen=True)
 class ExpertConfig:
     """Variability of the scripted expert (see the module docstring)."""
-    RANGES: ClassVar[dict[str, str]] = {"n_trajectories": ">=1", "clearance_min": ">0", "clearance_max": ">0",
-                 "lookahead_min": ">0", "lookahead_max": ">0", "gain_min": ">0", "gain_max": ">0", "noise_deg": ">=0"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "n_trajectories": ">=1", "clearance_min": ">0", "clearance_max": ">0", "lookahead_min": ">0", "lookahead_max":
+        ">0", "gain_min": ">0", "gain_max": ">0", "noise_deg": ">=0"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     n_trajectories: int = 35

@@ -38,7 +38,9 @@ from pipeline.nav.model import SiameseActorCritic, contiguous_groups
 
 @dataclass(frozen=True)
 class RMSPropConfig:
-    RANGES: ClassVar[dict[str, str]] = {"decay": "[0,1)", "momentum": "[0,1)", "epsilon": ">0", "init_square_avg": ">=0"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "decay": "[0,1)", "momentum": "[0,1)", "epsilon": ">0", "init_square_avg": ">=0"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
     decay: float = 0.99
     """running-average decay of the squared gradient (original 0.99)"""
@@ -54,8 +56,10 @@ class RMSPropConfig:
 
 @dataclass(frozen=True)
 class A2CConfig:
-    RANGES: ClassVar[dict[str, str]] = {"num_envs_per_scene": ">=1", "envs_per_state": ">=0", "t_max": ">=1", "gamma": "[0,1]",
-                 "entropy_beta": ">=0", "value_coef": ">=0", "lr": ">0", "grad_clip_norm": ">=0", "adam_eps": ">0"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "num_envs_per_scene": ">=1", "envs_per_state": ">=0", "t_max": ">=1", "gamma": "[0,1]", "entropy_beta": ">=0",
+        "value_coef": ">=0", "lr": ">0", "grad_clip_norm": ">=0", "adam_eps": ">0"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
     num_envs_per_scene: int = 200
     """agents per scene stepping together (the least per scene when ``envs_per_state`` is set)"""

@@ -37,8 +37,10 @@ from pipeline.nav.model import SiameseActorCritic, contiguous_groups
 
 @dataclass(frozen=True)
 class DAggerConfig(BCConfig):
-    RANGES: ClassVar[dict[str, str]] = {**BCConfig.RANGES, "num_envs_per_scene": ">=1", "rollout_steps": ">=1",
-                 "updates_per_round": ">=1", "beta0": "[0,1]", "beta_decay": "[0,1]", "max_episode_steps": ">=1"}
+    RANGES: ClassVar[dict[str, str]] = {
+        **BCConfig.RANGES, "num_envs_per_scene": ">=1", "rollout_steps": ">=1", "updates_per_round": ">=1",
+        "beta0": "[0,1]", "beta_decay": "[0,1]", "max_episode_steps": ">=1"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
     num_envs_per_scene: int = 64
     """agents rolling out per scene in every round"""

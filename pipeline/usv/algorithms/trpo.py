@@ -31,9 +31,11 @@ from pipeline.usv.env import END_GOAL, END_NONE, SetupError
 @dataclasses.dataclass(frozen=True)
 class TRPOConfig:
     """TRPO hyperparameters."""
-    RANGES: ClassVar[dict[str, str]] = {"n_envs": ">=1", "n_steps": ">=1", "gamma": "[0,1]", "gae_lambda": "[0,1]", "max_kl": ">0",
-                 "cg_iters": ">=1", "cg_damping": ">=0", "fisher_subsample": ">=1", "line_search_steps": ">=1",
-                 "line_search_shrink": "(0,1)", "vf_lr": ">0", "vf_epochs": ">=1", "vf_batch": ">=1", "value_scale": ">0"}
+    RANGES: ClassVar[dict[str, str]] = {
+        "n_envs": ">=1", "n_steps": ">=1", "gamma": "[0,1]", "gae_lambda": "[0,1]", "max_kl": ">0", "cg_iters": ">=1",
+        "cg_damping": ">=0", "fisher_subsample": ">=1", "line_search_steps": ">=1", "line_search_shrink": "(0,1)",
+        "vf_lr": ">0", "vf_epochs": ">=1", "vf_batch": ">=1", "value_scale": ">0"
+    }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     n_envs: int = 16  # vessels stepped together
