@@ -12,26 +12,36 @@ stages:
       - pipeline/common/errors.py
       - pipeline/common/io.py
       - pipeline/common/params.py
+      - pipeline/common/progress.py
+      - pipeline/common/seeding.py
       - pipeline/config.py
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
       - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/checks.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py
+      - pipeline/nav/metrics.py
       - pipeline/nav/model.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
+      - pipeline/scenes/checks.py
       - pipeline/scenes/contract.py
+      - pipeline/scenes/encoders.py
       - pipeline/scenes/graph.py
+      - pipeline/scenes/sources/grid.py
+      - pipeline/scenes/sources/miniworld.py
+      - pipeline/scenes/sources/registry.py
       - pipeline/usv/__init__.py
       - pipeline/usv/algorithms/bc.py
       - pipeline/usv/algorithms/fisher.py
       - pipeline/usv/algorithms/gail.py
       - pipeline/usv/algorithms/registry.py
       - pipeline/usv/algorithms/trpo.py
+      - pipeline/usv/checks.py
       - pipeline/usv/env.py
       - pipeline/usv/evaluate.py
       - pipeline/usv/expert.py

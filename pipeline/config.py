@@ -91,6 +91,10 @@ SECTION_RANGES = {
 }
 
 
+# Keys whose documented value null means something (the other numbers must be numbers).
+NULLABLE = ("splits.num_train_targets",)  # null: every state that is not an evaluation target
+
+
 def _range_errors(params: dict[str, Any]) -> list[str]:
     from fnmatch import fnmatchcase
 
@@ -139,6 +143,8 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
         return [e for k in params if k in reference for e in _type_errors(params[k], reference[k], f"{where}{k}.")]
     key = where.rstrip(".")
     if reference is None:  # a null default accepts anything
+        return []
+    if params is None and key in NULLABLE:
         return []
     if isinstance(reference, bool):
         ok = isinstance(params, bool)
@@ -200,10 +206,10 @@ def _defaults(choices: tuple[str, ...]) -> dict[str, Any]:
 
 
 def check_params(params: dict[str, Any]) -> None:
-    """Refuse a configuration the stages would refuse later (after DVC deleted their outputs),
-    with the stages' own validators; raises :class:`pipeline.common.params.ConfigError` (one line)."""
-    from pipeline.nav.schedule import parse_schedule, train_config
-
+    """Refuse a configuration the stages would refuse later (after DVC deleted their outputs):
+    keys, types and ranges here, then each package's own ``validate`` (``pipeline.scenes.checks``,
+    ``pipeline.nav.checks``, ``pipeline.usv.checks``), which build what the stages build; raises
+    :class:`pipeline.common.params.ConfigError` (one line)."""
     defaults = _defaults(tuple(f"{k}={v}" for k, v in _group_choices(params).items()))
     unknown = _unknown_keys(params, defaults)
     if unknown:
@@ -212,43 +218,15 @@ def check_params(params: dict[str, Any]) -> None:
     bad = _type_errors(params, defaults) or _range_errors(params)
     if bad:
         raise ConfigError(bad[0])
-    weights = (params.get("encoder", {}).get("options") or {}).get("weights")
-    if weights and not Path(weights).is_file():
-        raise ConfigError(f"encoder.options.weights: {weights} not found; the {params['encoder'].get('name')} "
-                          "encoder loads its weights from there (nothing is downloaded)")
+    from pipeline.nav.checks import validate as validate_nav
+    from pipeline.scenes.checks import validate as validate_scenes
+    from pipeline.usv.checks import validate as validate_usv
+
     try:
-        train = train_config(params.get("train"))
-        for name in params["train"]["schedule_names"]:
-            if name not in params.get("schedules", {}):
-                raise ConfigError(f"train.schedule_names: '{name}' has no schedules.{name}; valid: "
-                                  f"{', '.join(sorted(params.get('schedules', {})))}")
-            parse_schedule(name, params["schedules"][name], frames_per_unit=train.frames_per_unit,
-                           all_scenes=params["scenes"]["names"], samples_per_unit=train.samples_per_unit)
-        for key, valid in (("interval", ("t", "bootstrap")), ("failures", ("cap", "successes"))):
-            value = params.get("report", {}).get(key)
-            if value not in valid:
-                raise ConfigError(f"report.{key}: {value!r}; valid: {', '.join(valid)}")
+        validate_scenes(params)
+        validate_nav(params)
         if "usv" in params:
-            from pipeline import usv as usvlib
-
-            u = params["usv"]
-            for kind in ("radar", "positional"):
-                usvlib.env_config(u, kind)
-            usvlib.reward_config(u), usvlib.expert_config(u), usvlib.trpo_config(u), usvlib.gail_config(u)
-            usvlib.bc_config(u)
-            usvlib.demo_gap_config(u)
-            for setup in u.get("setups", []):
-                usvlib.parse_setup(setup)
-            from pipeline.usv.variants import variant_config
-
-            for name in (u.get("ablations") or {}).get("variants") or {}:
-                try:
-                    _, cfg = variant_config(u, name)
-                    for kind in ("radar", "positional"):
-                        usvlib.env_config(cfg, kind)
-                except ConfigError as e:  # name the variant whose `set` gave the bad value
-                    where = f"usv.ablations.variants.{name}"
-                    raise type(e)(str(e) if str(e).startswith(where) else f"{where}.set: {e}") from None
+            validate_usv(params["usv"])
     except ConfigError:
         raise
     except (TypeError, ValueError, OverflowError) as e:  # a dataclass's own check: one line, as ConfigError

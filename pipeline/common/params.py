@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Literal, Mapping, get_args, get_origin, get_type_hints
 
 import yaml
 
@@ -103,15 +103,53 @@ def _cast(value: Any, default: Any, key: str) -> Any:
     return value
 
 
+def check_choice(value: Any, valid: tuple[str, ...] | list[str], key: str) -> None:
+    """Refuse ``value`` (a name, or a list of names checked one by one) that is not one of
+    ``valid``, in one line naming ``key``, the value and the valid names."""
+    for v in value if isinstance(value, (list, tuple)) else [value]:
+        if v not in valid:
+            shown = f" in {list(value)!r}" if isinstance(value, (list, tuple)) else ""
+            raise ConfigError(f"{key}: {v!r}{shown}; valid: {', '.join(map(str, valid))}")
+
+
+def seed_list(value: Any, key: str) -> list[int]:
+    """A non-empty list of distinct seeds (every rate is reported per seed and pooled over them)."""
+    seeds = list(value) if isinstance(value, (list, tuple)) else [value]
+    if not seeds:
+        raise ConfigError(f"{key}: []; must hold at least one seed")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"{key}: {seeds!r}; a seed is listed twice")
+    return seeds
+
+
+def literal_choices(hint: Any) -> tuple[Any, ...] | None:
+    """The values a ``Literal[...]`` annotation allows, also inside ``tuple[Literal[...], ...]``
+    (a list of choices) or ``Literal[...] | None``; None for any other annotation."""
+    if get_origin(hint) is Literal:
+        return get_args(hint)
+    args = [a for a in get_args(hint) if a is not Ellipsis and a is not type(None)]
+    if get_origin(hint) in (tuple, list) or (args and len(args) == 1):
+        return literal_choices(args[0]) if len(args) == 1 else None
+    return None
+
+
+def field_choices(cls: type) -> dict[str, tuple[Any, ...]]:
+    """``{field: valid values}`` for every field of the dataclass ``cls`` annotated with a
+    ``Literal`` (the single declaration of an option's valid values)."""
+    hints = get_type_hints(cls)
+    return {f.name: c for f in dataclasses.fields(cls) if (c := literal_choices(hints[f.name])) is not None}
+
+
 def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **overrides: Any) -> Any:
     """``cls`` from the mapping ``data`` (a config section at ``where``): unknown keys refused by
     name, values cast to the type of each field's default and checked against the class's
-    ``RANGES``, nested dataclasses built the same way, missing keys left at their defaults;
-    ``overrides`` are set as given."""
+    ``RANGES`` and its fields' ``Literal`` choices, nested dataclasses built the same way, missing
+    keys left at their defaults; ``overrides`` are set as given."""
     data = dict(data or {})
     fields = {f.name: f for f in dataclasses.fields(cls)}
     reject_unknown_keys(data, fields, where=where)
     ranges = getattr(cls, "RANGES", {})
+    choices = field_choices(cls)
     kw = {}
     for name, value in data.items():
         default = fields[name].default
@@ -121,6 +159,8 @@ def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **ove
         kw[name] = _cast(value, default, f"{where}.{name}")
         if name in ranges:
             check_range(kw[name], ranges[name], f"{where}.{name}")
+        if name in choices:
+            check_choice(kw[name], choices[name], f"{where}.{name}")
     try:
         return cls(**kw, **overrides)
     except ConfigError as e:  # a cross-field check of the class: name the section
@@ -129,8 +169,6 @@ def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **ove
 
 
 def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:
-    """Check that ``value`` is one of ``valid``; the error lists the valid names."""
-    names = sorted(valid)
-    if value not in valid:
-        raise ConfigError(f"unknown {key} '{value}'; valid: {', '.join(names)}")
+    """Check that ``value`` is one of ``valid`` (a registry's names); the error lists them."""
+    check_choice(value, tuple(sorted(valid)), key)
     return value

@@ -19,13 +19,17 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 
 from pipeline.common.io import atomic_path
 from pipeline.scenes.graph import unpack_mask
 
-FORMS = ("current", "path")
+Form = Literal["current", "path"]
+"""the two history forms of the study: the current frame four times, or the last four frames of an
+optimal path"""
+FORMS: tuple[str, ...] = get_args(Form)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ Everything is checked, with the valid options named, before training starts.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar, Literal, Mapping, Sequence
 
 from pipeline.common.params import ConfigError, build_dataclass, reject_unknown_keys
 from pipeline.nav.algorithms.a2c import A2CConfig, RMSPropConfig
@@ -114,7 +114,7 @@ class TrainConfig:
     """training samples in one IL budget unit (the study: one hour of IL); None: frames_per_unit"""
     hidden: int = 512
     """width of every hidden layer (Zhu: 512)"""
-    matmul_dtype: str = "bfloat16"
+    matmul_dtype: Literal["float32", "bfloat16"] = "bfloat16"
     """precision of the matmuls in training passes (DRL and BC): 'bfloat16' (mixed precision on the
     CPU's AMX/AVX512-BF16 units, float32 accumulation, ~6x float32 on this machine's GEMMs) or
     'float32'; parameters, gradients, optimizer state, softmax and losses are float32, and

@@ -45,15 +45,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, Literal, NamedTuple, get_args
 
 import gymnasium as gym
 import numpy as np
 
 from pipeline.common.params import ConfigError
 
-OBS_KINDS = ("positional", "radar")
-ACTION_TYPES = ("gaussian", "categorical")
+ObsKind = Literal["positional", "radar"]
+ActionType = Literal["gaussian", "categorical"]
+OBS_KINDS: tuple[str, ...] = get_args(ObsKind)
+ACTION_TYPES: tuple[str, ...] = get_args(ActionType)
 MAX_ADJUST_DEG = 30.0
 N_BINS = 40
 # End codes stored per episode: 0 running / truncated by the step cap.
@@ -94,7 +96,7 @@ class EnvConfig:
     start_max: float = 100.0  # m, and at most this far
     heading_noise_deg: float = 0.0  # std of the start heading around "facing the pole"
     goal_offset: float = 0.0  # m, max |sideways shift| of the goal at training starts
-    obs_kind: str = "radar"  # "radar" or "positional"
+    obs_kind: ObsKind = "radar"  # "radar" or "positional"
     radar_size: int = 32  # N, image is N x N
     radar_range: float = 100.0  # m, half-width of the image and maximum detection range
     radar_blob: float = 6.0  # m, std of the Gaussian blob painted for the pole

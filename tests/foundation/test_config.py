@@ -3,7 +3,7 @@
 import pytest
 import yaml
 
-from pipeline.common.params import ConfigError, choose, get, load_params
+from pipeline.common.params import ConfigError, check_choice, get, load_params
 from pipeline.config import CONF_DIR, ROOT, compose, dump, is_stale
 
 
@@ -52,8 +52,11 @@ def test_smoke_profile_shrinks():
 def test_param_errors_name_the_key(tmp_path):
     with pytest.raises(ConfigError, match="missing key 'splits.seedx'"):
         get({"splits": {"seed": 1}}, "splits.seedx")
-    with pytest.raises(ConfigError, match="valid: a, b"):
-        choose("c", ["b", "a"], key="thing")
+    with pytest.raises(ConfigError, match="^thing: 'c'; valid: b, a$"):
+        check_choice("c", ("b", "a"), "thing")
+    with pytest.raises(ConfigError, match=r"^things: 'c' in \['a', 'c'\]; valid: a, b$"):
+        check_choice(["a", "c"], ("a", "b"), "things")
+    check_choice(["a", "b"], ("a", "b"), "things")
     with pytest.raises(ConfigError, match="not found"):
         load_params(tmp_path / "params.yaml")
 
@@ -87,6 +90,27 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     ("schedules.drl1.phases=[{algorithm: drl, budget: {units: -1}}]", "budget.units: must be a finite positive number"),
     ("report.interval=percentile", "report.interval: 'percentile'; valid: t, bootstrap"),
     ("usv.gail.absorbing=maybe", "usv.gail.absorbing: 'maybe'; valid: single, outcome, none"),
+    # options with a fixed set of values (a Literal beside the field, or a registry's names)
+    ("train.drl.grad_clip=Global", "train.drl.grad_clip: 'Global'; valid: global, per_variable"),
+    ("train.drl.optimizer=sgd", "train.drl.optimizer: 'sgd'; valid: rmsprop, adam"),
+    ("train.matmul_dtype=fp8", "train.matmul_dtype: 'fp8'; valid: float32, bfloat16"),
+    ("train.drl.loss_reduction=sum", "train.drl.loss_reduction: 'sum'; valid: agent_mean, frame_mean"),
+    ("train.bc.forms=[current,future]", "train.bc.forms: 'future' in ['current', 'future']; valid: current, path"),
+    ("usv.methods=[gail,ppo]", "usv.methods: 'ppo' in ['gail', 'ppo']; valid: gail, trpo, bc"),
+    ("usv.ablations.setups=[gaussian_sonar]", "usv.ablations.setups: 'gaussian_sonar' in ['gaussian_sonar']; valid:"),
+    ("usv.methods=[]", "usv.methods: []; must name at least one"),
+    ("encoder.name=vit", "encoder.name: 'vit'; valid: efficientnet_lite0, random_cnn, resnet50"),
+    ("scenes.names=[kitchen_02]", "scenes.names: 'kitchen_02' in ['kitchen_02']; valid: bathroom_02,"),
+    ("scenes.names=[bathroom_02,bathroom_02]", "scenes.names: 'bathroom_02' is listed twice"),
+    ("train.schedule_names=[drl1,drl3]", "train.schedule_names: 'drl3' in ['drl1', 'drl3']; valid: dagger1,"),
+    ("train.schedule_names=[il1]", "train.schedule_names: ['il1']; must include 'drl1'"),
+    ("generalisation.schedule=drl9", "generalisation.schedule: 'drl9'; must be one of train.schedule_names"),
+    ("report.failures=both", "report.failures: 'both'; valid: cap, successes"),
+    # every table is over seeds: none is nothing to report
+    ("train.seeds=[]", "train.seeds: []; must hold at least one seed"),
+    ("train.seeds=[0,0]", "train.seeds: [0, 0]; a seed is listed twice"),
+    ("usv.seeds=[]", "usv.seeds: []; must hold at least one seed"),
+    ("usv.ablations.seeds=[]", "usv.ablations.seeds: []; must hold at least one seed"),
     # numbers out of their declared range (tests/foundation/test_ranges.py sets every one)
     ("train.frames_per_unit=-2000", "train.frames_per_unit: -2000"),  # not a schedule's budget
     ("train.hidden=0", "train.hidden: 0"),
@@ -112,6 +136,65 @@ def test_bad_configuration_is_refused_in_one_line_and_params_kept(tmp_path, caps
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1, err
     assert out.read_text() == "previous: content\n"
+
+
+def _choice_options() -> dict[str, tuple]:
+    """Every option of params.yaml whose valid values a configuration dataclass declares as a
+    ``Literal`` (nested sections included), with those values."""
+    import dataclasses
+
+    from pipeline.common.params import field_choices
+    from pipeline.nav.schedule import TrainConfig
+    from pipeline.usv.algorithms.bc import BCConfig
+    from pipeline.usv.algorithms.gail import GAILConfig
+    from pipeline.usv.algorithms.trpo import TRPOConfig
+    from pipeline.usv.env import EnvConfig, RewardConfig
+    from pipeline.usv.expert import DemoGapConfig, ExpertConfig
+
+    out: dict[str, tuple] = {}
+
+    def walk(cls, where):
+        out.update({f"{where}.{k}": v for k, v in field_choices(cls).items()})
+        for f in dataclasses.fields(cls):
+            if dataclasses.is_dataclass(f.default):
+                walk(type(f.default), f"{where}.{f.name}")
+
+    for cls, where in ((TrainConfig, "train"), (EnvConfig, "usv.env"), (RewardConfig, "usv.reward"),
+                       (ExpertConfig, "usv.expert"), (DemoGapConfig, "usv.demo_gap"), (TRPOConfig, "usv.trpo"),
+                       (GAILConfig, "usv.gail"), (BCConfig, "usv.bc")):
+        walk(cls, where)
+    params = compose()
+    return {k: v for k, v in out.items() if _has(params, k)}
+
+
+def _has(params, dotted):
+    node = params
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def test_every_declared_choice_is_refused_by_name_before_any_stage_runs(tmp_path, capsys):
+    from pipeline.config import main
+
+    options = _choice_options()
+    assert {"train.drl.grad_clip", "train.bc.forms", "train.dagger.optimizer", "usv.gail.reward_form",
+            "usv.trpo.fisher_form"} <= set(options)
+    out, params = tmp_path / "params.yaml", compose()
+    for key, valid in options.items():
+        value = "[bogus]" if isinstance(get(params, key), list) else "bogus"
+        assert main(["--out", str(out), f"{key}={value}"]) == 2, key
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"error: {key}: 'bogus'") and f"valid: {', '.join(valid)}" in err, err
+        assert not out.exists()
+
+
+def test_num_train_targets_null_means_every_other_state(tmp_path):
+    from pipeline.config import main
+
+    assert main(["--out", str(tmp_path / "p.yaml"), "splits.num_train_targets=null"]) == 0
 
 
 def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):

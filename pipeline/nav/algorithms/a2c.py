@@ -27,13 +27,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar, Iterable, Sequence
+from typing import Any, ClassVar, Iterable, Literal, Sequence, get_args
 
 import torch
 from torch import nn
 
 from pipeline.nav.env import EnvConfig, NavEnv, SceneSet
 from pipeline.nav.model import SiameseActorCritic, contiguous_groups
+
+
+# The valid values of each A2C option: declared once, as the types of A2CConfig's fields (which
+# pipeline.common.params checks when it builds the config) and as tuples for the error messages.
+LossReduction = Literal["agent_mean", "frame_mean"]
+GradClip = Literal["global", "per_variable"]
+OptimizerName = Literal["rmsprop", "adam"]
+FirstLayer = Literal["auto", "tables", "frames"]
+LOSS_REDUCTIONS: tuple[str, ...] = get_args(LossReduction)
+GRAD_CLIPS: tuple[str, ...] = get_args(GradClip)
+OPTIMIZERS: tuple[str, ...] = get_args(OptimizerName)
+FIRST_LAYERS: tuple[str, ...] = get_args(FirstLayer)
 
 
 @dataclass(frozen=True)
@@ -82,17 +94,17 @@ class A2CConfig:
     """clip training rewards to [-1, 1] (original); logged returns are never clipped"""
     grad_clip_norm: float = 40.0
     """gradient-norm clip (original 40); 0 disables"""
-    grad_clip: str = "global"
+    grad_clip: GradClip = "global"
     """'global': one norm over all parameters; 'per_variable': each tensor clipped on its own
     (the original's tf.clip_by_norm per variable)"""
-    loss_reduction: str = "agent_mean"
+    loss_reduction: LossReduction = "agent_mean"
     """'agent_mean': sum over t, mean over agents (one A3C worker's gradient scale);
     'frame_mean': mean over all B x t_max frames"""
-    optimizer: str = "rmsprop"
+    optimizer: OptimizerName = "rmsprop"
     """'rmsprop' (the RMSProp below, original or torch-style by its flags) or 'adam' (torch Adam)"""
     adam_eps: float = 1e-8
     """Adam's epsilon (added outside the root)"""
-    first_layer: str = "auto"
+    first_layer: FirstLayer = "auto"
     """how an update computes the siamese layer: 'tables' (per state, one pass shared by rollout and
     loss), 'frames' (per distinct (state, slot) of the rollout: a no-grad rollout, then one forward
     and backward over its frames), or 'auto': 'frames' when an update has fewer frames than the
@@ -132,10 +144,6 @@ class ZhuRMSProp(torch.optim.Optimizer):
 
 
 # -- the math, as pure functions ---------------------------------------------------------------
-LOSS_REDUCTIONS = ("agent_mean", "frame_mean")
-GRAD_CLIPS = ("global", "per_variable")
-OPTIMIZERS = ("rmsprop", "adam")
-FIRST_LAYERS = ("auto", "tables", "frames")
 
 
 def clip_gradients(params: Iterable[nn.Parameter], max_norm: float, mode: str) -> float:

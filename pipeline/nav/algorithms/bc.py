@@ -25,8 +25,8 @@ from typing import Any, ClassVar, Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.algorithms.a2c import RMSPropConfig, make_optimizer, optimizer_step
-from pipeline.nav.datasets import BCDataset
+from pipeline.nav.algorithms.a2c import OptimizerName, RMSPropConfig, make_optimizer, optimizer_step
+from pipeline.nav.datasets import BCDataset, Form
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.scenes.graph import unpack_mask
@@ -42,11 +42,11 @@ class BCConfig:
     """initial learning rate"""
     anneal_lr: bool = True
     """anneal lr linearly to 0 over the phase's budget, as in DRL"""
-    forms: tuple[str, ...] = ("current", "path")
+    forms: tuple[Form, ...] = ("current", "path")
     """history forms used (datasets.FORMS); Kim uses both"""
     grad_clip_norm: float = 40.0
     """global gradient-norm clip; 0 disables"""
-    optimizer: str = "adam"
+    optimizer: OptimizerName = "adam"
     """'adam' (torch Adam) or 'rmsprop' (the DRL phase's Zhu RMSProp, see ``rmsprop``)"""
     rmsprop: RMSPropConfig = RMSPropConfig()
 

@@ -27,14 +27,15 @@ the coordinates are float64 and the tests compare the two directions.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, Literal, get_args
 
 import torch
 from torch import nn
 
 from pipeline.usv.policy import Actor, PatchConv2d
 
-FISHER_FORMS = ("auto", "generic")
+FisherForm = Literal["auto", "generic"]
+FISHER_FORMS: tuple[str, ...] = get_args(FisherForm)
 
 
 def conjugate_gradient(Avp: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor, iters: int = 10,

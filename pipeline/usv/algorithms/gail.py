@@ -40,7 +40,7 @@ Logits are clipped to +-``logit_clip`` so that ``f`` and the absorbing values st
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, Literal, get_args
 
 import numpy as np
 import torch
@@ -50,8 +50,10 @@ from pipeline.usv.algorithms import trpo
 from pipeline.usv.env import END_GOAL, SetupError, bin_to_degrees, degrees_to_bin
 from pipeline.usv.policy import Discriminator
 
-REWARD_FORMS = ("positive", "negative", "logit")
-ABSORBING = ("single", "outcome", "none")
+RewardForm = Literal["positive", "negative", "logit"]
+Absorbing = Literal["single", "outcome", "none"]
+REWARD_FORMS: tuple[str, ...] = get_args(RewardForm)
+ABSORBING: tuple[str, ...] = get_args(Absorbing)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,11 +62,11 @@ class GAILConfig:
     RANGES: ClassVar[dict[str, str]] = {"d_lr": ">0", "d_epochs": ">=1", "d_batch": ">=1", "logit_clip": ">0"}
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
-    reward_form: str = "positive"  # see the module docstring
+    reward_form: RewardForm = "positive"  # see the module docstring
     d_lr: float = 3e-4  # discriminator Adam learning rate
     d_epochs: int = 1  # passes over the policy batch per iteration
     d_batch: int = 256  # policy (and as many expert) pairs per discriminator minibatch
-    absorbing: str = "single"  # absorbing states: single | outcome | none (module docstring)
+    absorbing: Absorbing = "single"  # absorbing states: single | outcome | none (module docstring)
     logit_clip: float = 5.0  # |logit| bound for rewards
 
     def __post_init__(self) -> None:

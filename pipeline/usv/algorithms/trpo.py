@@ -24,7 +24,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from pipeline.usv.algorithms.fisher import FISHER_FORMS, flat, natural_direction
+from pipeline.usv.algorithms.fisher import FISHER_FORMS, FisherForm, flat, natural_direction
 from pipeline.usv.env import END_GOAL, END_NONE, SetupError
 
 
@@ -53,7 +53,7 @@ class TRPOConfig:
     vf_batch: int = 256  # critic minibatch size
     log_std_init: float = -0.5  # initial log-std of the Gaussian policy (std 0.61 of the +-1 range)
     value_scale: float = 0.01  # critic predicts value * value_scale (keeps targets near unit size)
-    fisher_form: str = "auto"  # "auto": low-rank CG where the policy allows it; "generic": jvp/vjp products
+    fisher_form: FisherForm = "auto"  # "auto": low-rank CG where the policy allows it; "generic": jvp/vjp products
 
     def __post_init__(self):
         if self.fisher_form not in FISHER_FORMS:
