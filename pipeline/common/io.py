@@ -15,6 +15,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator
 
+from pipeline.common.errors import InputError
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, directory: bool = False) -> Iterator[Path]:
@@ -61,3 +63,27 @@ def write_text(path: str | os.PathLike, text: str) -> None:
 def write_json(path: str | os.PathLike, obj: Any) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
     write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+class UnsafeFile(InputError):
+    """A model or checkpoint whose pickle names code to run (a global torch's weights-only reader
+    does not allow)."""
+
+
+def load_torch(path: str | os.PathLike) -> Any:
+    """``torch.load`` that refuses any pickle needing code beyond tensors, numbers, text and
+    containers (a model or checkpoint from someone else's remote cannot run anything here);
+    raises :class:`UnsafeFile` naming what the file asked for."""
+    import pickle
+    import re
+
+    import torch
+
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        found = re.search(r"GLOBAL (\S+)", str(exc))  # a callable or class the pickle names
+        if found is None:  # not a pickle torch can read at all (empty, truncated, text)
+            raise
+        raise UnsafeFile(f"it asks to run {found.group(1)} when loaded, and only tensors, numbers and text "
+                         "are loaded") from None

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from pipeline.common.errors import InputError
-from pipeline.common.io import atomic_path
+from pipeline.common.io import UnsafeFile, atomic_path, load_torch
 from pipeline.nav.algorithms.a2c import linear_lr
 from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
 from pipeline.nav.datasets import BCDataset
@@ -105,17 +105,56 @@ def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSe
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+_NDARRAY = "__ndarray__"
+
+
+def _weights_only(obj: Any) -> Any:
+    """``obj`` with every numpy array as ``{"__ndarray__": tensor}`` and numpy scalars as Python
+    numbers: what ``torch.load(..., weights_only=True)`` reads (tensors, numbers, text, containers),
+    so that loading a checkpoint can never run code."""
+    if isinstance(obj, np.ndarray):
+        return {_NDARRAY: torch.from_numpy(np.array(obj, copy=True, order="C"))}
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, dict):
+        return {k: _weights_only(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_weights_only(v) for v in obj)
+    return obj
+
+
+def _from_weights_only(obj: Any) -> Any:
+    """The inverse of :func:`_weights_only`."""
+    if isinstance(obj, dict):
+        if len(obj) == 1 and _NDARRAY in obj:
+            return obj[_NDARRAY].numpy()
+        return {k: _from_weights_only(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_from_weights_only(v) for v in obj)
+    return obj
+
+
 def read_checkpoint(path: Path) -> dict[str, Any] | None:
-    """A resume checkpoint, or None (with a note naming it) when it is empty, truncated or not one."""
+    """A resume checkpoint, or None (with a note naming it) when it is empty, truncated, not one,
+    or holds anything but tensors, numbers, text and containers (it is never unpickled as code)."""
     try:
-        loaded = torch.load(path, weights_only=False)
+        loaded = load_torch(path)
+    except UnsafeFile as exc:
+        print(f"note: {path}: refused ({exc}); starting afresh")
+        return None
     except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError... for a bad file
-        print(f"note: {path}: unreadable checkpoint ({type(exc).__name__}: {str(exc).strip()[:80]}); starting afresh")
+        detail = (str(exc).strip() or "no detail").splitlines()[0][:80]
+        print(f"note: {path}: unreadable checkpoint ({type(exc).__name__}: {detail}); starting afresh")
         return None
     if not isinstance(loaded, dict) or "config_hash" not in loaded:
         print(f"note: {path}: not a training checkpoint; starting afresh")
         return None
-    return loaded
+    return _from_weights_only(loaded)
+
+
+def write_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """Write a resume checkpoint atomically, numpy arrays stored as tensors (:func:`read_checkpoint`)."""
+    _save(path, _weights_only(state))
 
 
 def _save(path: Path, obj: dict[str, Any]) -> None:
@@ -272,7 +311,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
             due = (cfg.checkpoint_every_updates and updates % cfg.checkpoint_every_updates == 0) or \
                 (now - last_ck >= cfg.checkpoint_every_s)
             if resume_path is not None and due and not done():
-                _save(resume_path, snapshot({"trainer": trainer.state_dict(), "frames": frames, "updates": updates,
+                write_checkpoint(resume_path, snapshot({"trainer": trainer.state_dict(), "frames": frames, "updates": updates,
                                              "seconds": elapsed(), "buffer": buf}, pi))
                 last_ck = time.perf_counter()
             if interrupt_after_updates is not None and total_updates >= interrupt_after_updates:
@@ -294,7 +333,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                               "wall_seconds": round(elapsed(), 3), "end_frames": global_frames,
                               "resumed": resumed, **final})
         if resume_path is not None:
-            _save(resume_path, snapshot(None, pi + 1))
+            write_checkpoint(resume_path, snapshot(None, pi + 1))
     return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality)
 
 
@@ -310,9 +349,12 @@ def load_model(path: str | os.PathLike) -> SiameseActorCritic:
     if not path.is_file():
         raise InputError(f"{path}: no such model file (train it first: dvc repro)")
     try:
-        ck = torch.load(path, weights_only=False)
+        ck = load_torch(path)
         model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
         model.load_state_dict(ck["state_dict"])
+    except UnsafeFile as exc:
+        raise InputError(f"{path}: refused: {exc}; it was not written by the train stage (or was altered): "
+                         "rerun it (dvc repro -f -s train@<schedule>-<seed>) or pull the model again") from None
     except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
         detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
         raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: {detail}); "

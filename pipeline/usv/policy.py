@@ -185,10 +185,22 @@ def save_policy(path, actor: Actor, meta: dict) -> None:
 
 
 def load_actor(model_dir) -> tuple[Actor, dict]:
-    """The trained actor in ``model_dir/policy.pt`` and its ``meta``."""
+    """The trained actor in ``model_dir/policy.pt`` and its ``meta``; a file that is not one (or
+    whose pickle would run code: it is read weights-only) is refused in one line naming it."""
     from pathlib import Path
 
-    blob = torch.load(Path(model_dir) / "policy.pt", map_location="cpu", weights_only=True)
-    actor = build_actor(blob["meta"])
-    actor.load_state_dict(blob["state_dict"])
+    from pipeline.common.errors import InputError
+    from pipeline.common.io import UnsafeFile, load_torch
+
+    path = Path(model_dir) / "policy.pt"
+    try:
+        blob = load_torch(path)
+        actor = build_actor(blob["meta"])
+        actor.load_state_dict(blob["state_dict"])
+    except UnsafeFile as exc:
+        raise InputError(f"{path}: refused: {exc}; rerun its usv_train stage or pull the policy again") from None
+    except Exception as exc:  # missing, truncated, or another kind of file
+        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
+        raise InputError(f"{path}: not a policy saved by the usv_train stage ({type(exc).__name__}: {detail}); "
+                         "rerun its usv_train stage") from None
     return actor, blob["meta"]
