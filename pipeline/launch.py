@@ -127,16 +127,19 @@ def working_changes(repo: Path) -> list[str]:
 
 def prepare_worktree(repo: Path, path: Path, cache_dir: Path) -> Path:
     """A git worktree of HEAD at ``path`` (made once, reset on reuse) with the working tree's
-    changes copied in and the main workspace's DVC cache as its cache."""
+    changes copied in and the main workspace's DVC cache as its cache (set once, when it is made:
+    each ``dvc`` call costs seconds, and the worktrees are reset for every batch of jobs)."""
     if not (path / ".git").exists():
         path.parent.mkdir(parents=True, exist_ok=True)
         _git(repo, "worktree", "add", "--detach", "--force", str(path), "HEAD")
     else:
         _git(path, "checkout", "--detach", "--force", _git(repo, "rev-parse", "HEAD").strip())
+    local = path / ".dvc" / "config.local"
+    if not (local.is_file() and str(cache_dir) in local.read_text()):
+        _dvc(path, "cache", "dir", "--local", str(cache_dir))
     for rel in working_changes(repo):
         (path / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(repo / rel, path / rel)
-    _dvc(path, "cache", "dir", "--local", str(cache_dir))
     return path
 
 
@@ -146,7 +149,9 @@ def run_stage(worktree: str, stage: str, threads: int) -> dict:
     env = dict(os.environ, PIPELINE_THREADS=str(threads), PYGLET_HEADLESS="true")
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "dvc", "checkout", "--quiet"], cwd=worktree, env=env, capture_output=True)
+    if (Path(worktree) / "dvc.lock").is_file():  # nothing to restore without one (a first run)
+        subprocess.run([sys.executable, "-m", "dvc", "checkout", "--quiet"], cwd=worktree, env=env,
+                       capture_output=True)
     proc = subprocess.run([sys.executable, "-m", "dvc", "repro", stage], cwd=worktree, env=env,
                           capture_output=True, text=True)
     out = proc.stdout + proc.stderr

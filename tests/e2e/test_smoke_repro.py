@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import h5py
@@ -80,10 +83,15 @@ def _init_smoke_repo(repo: Path, overrides: tuple[str, ...] = ()) -> Path:
     return repo
 
 
+_SECONDS: dict[str, float] = {}  # wall time of the uninterrupted smoke run (the fault soak spreads its kills over it)
+
+
 @pytest.fixture(scope="module")
 def smoke_repo(tmp_path_factory):
     repo = _init_smoke_repo(tmp_path_factory.mktemp("repo"))
+    t0 = time.perf_counter()
     out = _dvc(repo, "repro")
+    _SECONDS["smoke"] = time.perf_counter() - t0
     return repo, out
 
 
@@ -113,6 +121,58 @@ def test_second_repro_does_nothing(smoke_repo):
     assert "changed" not in out, out
     out = _dvc(repo, "repro")
     assert "Running stage" not in out, out
+
+
+SOAK_SEED, SOAK_KILLS = 2024, 5
+
+
+def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_path_factory):
+    """Fault soak: the smoke `dvc repro` is killed with SIGKILL (DVC and the stage it runs, as a
+    laptop's power loss or a preempted job would) at seeded moments spread over its run, rerun after
+    each, and at the end every output equals the uninterrupted run's (clock fields masked, see
+    tests/e2e/outputs.py) and `dvc status` is clean. Runs before the tests that edit the smoke repo."""
+    from tests.e2e.outputs import differing
+
+    reference, _ = smoke_repo
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("soak"))
+    rng = random.Random(SOAK_SEED)
+    span = _SECONDS["smoke"]
+    # one moment in each of SOAK_KILLS equal slices of 90 % of the uninterrupted run's wall time;
+    # a rerun redoes the stage it lost, so later kills land earlier in the pipeline than in the slice
+    moments = [(i + rng.random()) / SOAK_KILLS * 0.9 * span for i in range(SOAK_KILLS)]
+    interrupted = recovered = 0  # recovered: a kill after which the rerun got going again (or finished)
+    elapsed, finished, killed_in = 0.0, False, []
+    log = repo.parent / "soak.log"
+    for moment in moments:
+        with open(log, "w") as fh:  # a file, not a pipe: a full pipe would stall the run it watches
+            proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro"], cwd=repo, start_new_session=True,
+                                    env={**_env(), "PYTHONUNBUFFERED": "1"}, stdout=fh, stderr=subprocess.STDOUT)
+            try:
+                rc = proc.wait(timeout=max(moment - elapsed, 1.0))
+            except subprocess.TimeoutExpired:
+                rc = None
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        out = log.read_text()
+        if rc is not None:  # it ended before this moment: it must have ended well
+            assert rc == 0, f"dvc repro after {interrupted} kills failed:\n{out[-3000:]}"
+            recovered += interrupted > 0
+            finished = True
+            break
+        recovered += interrupted > 0  # still running at the next moment: it did not refuse to start
+        running = [line.split("'")[1] for line in out.splitlines() if line.startswith("Running stage '")]
+        killed_in.append(running[-1] if running else "(between stages)")
+        interrupted += 1
+        elapsed = moment
+    out = _dvc(repo, "repro")  # to the end (nothing to do if the loop's last run finished)
+    recovered += not finished and interrupted > 0
+    status = _dvc(repo, "status")
+    assert "changed" not in status and "modified" not in status, status
+    diff, compared = differing(reference, repo)
+    print(f"{interrupted} interruptions, {recovered} recovered, {len(diff)} outputs differ ({compared} compared); "
+          f"killed in: {', '.join(killed_in)}")
+    assert interrupted >= 3, f"only {interrupted} of {SOAK_KILLS} kills landed before the run ended"
+    assert recovered == interrupted and not diff, diff[:10]
 
 
 def test_reports_hold_numbers(smoke_repo):
@@ -293,21 +353,26 @@ def test_plots_page_draws_every_chart_in_chromium(smoke_repo, tmp_path):
     assert shot.stat().st_size > 50_000
 
 
-def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(tmp_path_factory):
+def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_repo, tmp_path_factory):
     # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
     # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every train
     # stage from the run-cache and leaves nothing stale
-    # a smaller graph than the smoke profile's (two schedules, one USV setup): the fan-out's cost
-    # is per stage, and the test is about the mechanism
+    # a smaller graph than the smoke profile's (two schedules, one USV setup) whose cache is the
+    # smoke run's, as a team's shared cache would be: the jobs of stages with the smoke run's params
+    # restore them from its run-cache, the others (the generalisation study of drl1, the ablation
+    # on one setup, the reports) compute in theirs; the test is about the mechanism
+    reference, _ = smoke_repo
     repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), (
         "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1", "usv.setups=[gaussian_positional]",
         "usv.ablations.setups=[gaussian_positional]", "~usv.ablations.variants.gail_outcome_absorbing"))
+    _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
                            "--workdir", str(tmp_path_factory.mktemp("fanout_work"))],
                           cwd=repo, env=_env(), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     log = proc.stdout
     assert "waves" in log and "wave 0:" in log
+    assert " generalise@0 ran in" in log and " train@il1-0 restored in" in log, log[-3000:]
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
     assert "train@" not in final, final  # no train stage ran in the main workspace
     assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # >= the 2 train stages
