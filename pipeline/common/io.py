@@ -87,3 +87,13 @@ def load_torch(path: str | os.PathLike) -> Any:
             raise
         raise UnsafeFile(f"it asks to run {found.group(1)} when loaded, and only tensors, numbers and text "
                          "are loaded") from None
+
+
+def save_torch(path: str | os.PathLike, obj: Any) -> None:
+    """``torch.save(obj)`` to ``path`` atomically. Through a file object: given a path, torch.save
+    names the zip's root folder after the (here temporary) file, so equal weights would get
+    different bytes and rerun every stage downstream."""
+    import torch
+
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        torch.save(obj, fh)

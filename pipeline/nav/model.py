@@ -9,7 +9,7 @@ Architecture (ICRA 2017; Kim's IL model is the same network, policy head only)::
 
 Every weight and bias is initialised uniform in +-1/sqrt(fan_in), as in the original code.
 
-The shortcut (DESIGN.md, "Where the time goes"): the siamese layer is linear in features that
+The shortcut (almost all of the network's arithmetic is its first layer): the siamese layer is linear in features that
 never change, ``W [f_a; f_b; f_c; f_d] = sum_k W_k f_k``. :meth:`SiameseActorCritic.tables`
 computes ``P[s, k] = W_k f_s`` for every state and slot once (one (N, D) x (D, 4*512) matmul),
 and the tiled target's pre-activation ``sum_k P[g, k]``. A frame is then a gather-and-add of 4
@@ -19,14 +19,20 @@ fusion layer depends only on the target, so it is tabulated per state as well.
 
 :meth:`reference` is the plain per-frame forward (concatenate features, multiply); tests check
 that both agree to ~1e-5.
+
+The model file (``model.pt``, :func:`save_model` / :func:`load_model`) lives here, beside the
+network, so that the stages that only read a model (evaluation, the generalisation study) depend
+on the network's code and not on the trainers'.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import os
 from dataclasses import dataclass
-from typing import Sequence
+from pathlib import Path
+from typing import Any, Sequence
 
 import torch
 from torch import nn
@@ -187,3 +193,36 @@ def contiguous_groups(scene: torch.Tensor) -> list[tuple[int, slice]]:
             groups.append((s[start], slice(start, i)))
             start = i
     return groups
+
+
+# -- the model file -------------------------------------------------------------------------------
+def save_model(path: str | os.PathLike, model: SiameseActorCritic, meta: dict[str, Any] | None = None) -> None:
+    """The trained network as ``model.pt`` (written atomically): weights plus what rebuilding it
+    needs, all tensors, numbers and text, so :func:`load_model` reads it weights-only."""
+    from pipeline.common.io import save_torch
+
+    save_torch(Path(path), {"state_dict": model.state_dict(), "feature_dim": model.feature_dim,
+                            "hidden": model.hidden, "scene_names": model.scene_names, "meta": meta or {}})
+
+
+def load_model(path: str | os.PathLike) -> SiameseActorCritic:
+    """Rebuild a network saved by :func:`save_model` (for the evaluate stage); a file that is not
+    one, or whose pickle would run code, is refused in one line naming it."""
+    from pipeline.common.errors import InputError
+    from pipeline.common.io import UnsafeFile, load_torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such model file (train it first: dvc repro)")
+    try:
+        ck = load_torch(path)
+        model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
+        model.load_state_dict(ck["state_dict"])
+    except UnsafeFile as exc:
+        raise InputError(f"{path}: refused: {exc}; it was not written by the train stage (or was altered): "
+                         "rerun it (dvc repro -f -s train@<schedule>-<seed>) or pull the model again") from None
+    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
+        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
+        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: {detail}); "
+                         "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>)") from None
+    return model  # float32 throughout: evaluation never uses the training precision

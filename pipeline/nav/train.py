@@ -26,8 +26,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import torch
 
-from pipeline.common.errors import InputError
-from pipeline.common.io import UnsafeFile, atomic_path, load_torch
+from pipeline.common.io import UnsafeFile, load_torch, save_torch
 from pipeline.nav.algorithms.a2c import linear_lr
 from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
 from pipeline.nav.datasets import BCDataset
@@ -154,14 +153,7 @@ def read_checkpoint(path: Path) -> dict[str, Any] | None:
 
 def write_checkpoint(path: Path, state: dict[str, Any]) -> None:
     """Write a resume checkpoint atomically, numpy arrays stored as tensors (:func:`read_checkpoint`)."""
-    _save(path, _weights_only(state))
-
-
-def _save(path: Path, obj: dict[str, Any]) -> None:
-    # Through a file object: given a path, torch.save names the zip's root folder after the (here
-    # temporary) file, so equal weights would get different bytes and rerun every stage downstream.
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        torch.save(obj, fh)
+    save_torch(path, _weights_only(state))
 
 
 def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
@@ -335,28 +327,3 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         if resume_path is not None:
             write_checkpoint(resume_path, snapshot(None, pi + 1))
     return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality)
-
-
-def save_model(path: str | os.PathLike, model: SiameseActorCritic, meta: dict[str, Any] | None = None) -> None:
-    """The trained network as ``model.pt``: weights plus what rebuilding it needs."""
-    _save(Path(path), {"state_dict": model.state_dict(), "feature_dim": model.feature_dim, "hidden": model.hidden,
-                       "scene_names": model.scene_names, "meta": meta or {}})
-
-
-def load_model(path: str | os.PathLike) -> SiameseActorCritic:
-    """Rebuild a network saved by :func:`save_model` (for the evaluate stage)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such model file (train it first: dvc repro)")
-    try:
-        ck = load_torch(path)
-        model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
-        model.load_state_dict(ck["state_dict"])
-    except UnsafeFile as exc:
-        raise InputError(f"{path}: refused: {exc}; it was not written by the train stage (or was altered): "
-                         "rerun it (dvc repro -f -s train@<schedule>-<seed>) or pull the model again") from None
-    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
-        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
-        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: {detail}); "
-                         "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>)") from None
-    return model  # float32 throughout: evaluation never uses the training precision

@@ -45,7 +45,7 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
 
     model = None
     if schedule not in REFERENCE_POLICIES:
-        from pipeline.nav.train import load_model
+        from pipeline.nav.model import load_model
 
         if model_path is None or not Path(model_path).exists():
             raise FileNotFoundError(f"no trained model at {model_path}; run `dvc repro train@{schedule}-{seed}` first")

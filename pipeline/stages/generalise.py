@@ -22,7 +22,7 @@ from pipeline.nav.generalisation import generalisation_records, traces
 
 
 def run(model_path: Path, scenes, cfg, out_dir: Path, rewards: tuple[float, float] | None = None) -> dict:
-    from pipeline.nav.train import load_model
+    from pipeline.nav.model import load_model
 
     if not model_path.exists():
         raise FileNotFoundError(f"no trained model at {model_path}; the generalisation study needs "

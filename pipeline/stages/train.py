@@ -1,7 +1,7 @@
 """Stage `train@<schedule>-<seed>`: run one schedule from one seed on every built scene.
 
     python -m pipeline.stages.train --schedule il1_drl1 --seed 0
-        -> models/il1_drl1/seed0/model.pt      the network (pipeline.nav.train.load_model)
+        -> models/il1_drl1/seed0/model.pt      the network (pipeline.nav.model.load_model)
         -> models/il1_drl1/seed0/phases.json   per phase: algorithm, budget, frames, updates, wall seconds
         -> models/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames,
                                                written as training runs (`dvc plots show` draws it mid-run)
@@ -32,7 +32,8 @@ from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
 from pipeline.nav.env import NavScene, SceneSet
 from pipeline.nav.quality import AccuracyProbe, Monitor, ProbeScene, episodes_probe, training_target_probe
 from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
-from pipeline.nav.train import RunResult, run_schedule, save_model
+from pipeline.nav.model import save_model
+from pipeline.nav.train import RunResult, run_schedule
 
 
 def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, experts_dir: Path) -> SceneSet:

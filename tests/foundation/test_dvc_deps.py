@@ -75,3 +75,20 @@ def test_closure_follows_function_level_imports():
     closure = import_closure("pipeline.stages.train")
     assert "pipeline/stages/train.py" in closure and "pipeline/nav/quality.py" in closure
     assert "pipeline/scenes/experts.py" in closure  # imported inside a function
+
+
+def test_no_stage_depends_on_code_it_does_not_import():
+    """The other direction: a listed module the stage never imports reruns it for nothing (an edit
+    of the A2C trainer would rerun every evaluation)."""
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    extra = {}
+    for name, st in stages.items():
+        body = st.get("do", st)
+        mod = re.search(r"python -m (pipeline\.stages\.\w+)", body["cmd"]).group(1)
+        closure = import_closure(mod)
+        listed = [str(d) for d in body.get("deps", []) if str(d).startswith("pipeline/") and str(d).endswith(".py")]
+        unused = sorted(d for d in listed if d not in closure and not d.endswith("__init__.py"))
+        if unused:
+            extra[name] = unused
+    assert not extra, "stages whose deps list code they do not import: " + "; ".join(
+        f"{k}: {', '.join(v)}" for k, v in extra.items())

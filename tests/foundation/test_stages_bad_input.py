@@ -49,7 +49,7 @@ def test_grid_stage_writes_a_valid_encoded_dump(tmp_path):
 
 def test_evaluate_refuses_a_model_built_for_other_scenes(tmp_path):
     from pipeline.nav.model import SiameseActorCritic
-    from pipeline.nav.train import save_model
+    from pipeline.nav.model import save_model
 
     scene = make_grid_scene(4, 3, seed=0, name="g")
     split = make_split(scene.graph, scene="g", seed=0, num_eval_targets=2, num_starts=3, num_train_targets=3)

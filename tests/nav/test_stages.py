@@ -9,7 +9,7 @@ import pytest
 from pipeline.common.io import write_json
 from pipeline.common.params import ConfigError
 from pipeline.nav.datasets import read_bc_dataset
-from pipeline.nav.train import load_model
+from pipeline.nav.model import load_model
 from pipeline.scenes.contract import write_scene
 from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask
 from pipeline.stages import datasets as datasets_stage

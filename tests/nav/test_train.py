@@ -232,7 +232,7 @@ def test_resume_after_a_real_sigkill(tmp_path, delay_s, uninterrupted_kill_sched
 
 
 def test_equal_weights_give_equal_model_bytes(tmp_path):
-    from pipeline.nav.train import save_model
+    from pipeline.nav.model import save_model
 
     ss, data = tiny_setup()
     s = sched([{"algorithm": "bc", "budget": {"frames": 32}}])
@@ -265,7 +265,7 @@ def test_a_schedule_keeps_its_name_whatever_its_algorithms_are_called():
 @pytest.mark.parametrize("damage", ["missing", "empty", "truncated", "not_a_model"])
 def test_an_unreadable_model_file_is_one_error_naming_it(tmp_path, damage):
     from pipeline.common.errors import InputError
-    from pipeline.nav.train import load_model, save_model
+    from pipeline.nav.model import load_model, save_model
 
     ss, data = tiny_setup()
     result = run_schedule(sched([{"algorithm": "bc", "budget": {"frames": 32}}]), ss, data, tiny_cfg(), seed=1)
