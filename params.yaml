@@ -64,6 +64,7 @@ train:
     lr: 0.001
     anneal_lr: false
     clip_reward: true
+    bootstrap_truncation: false
     grad_clip_norm: 40.0
     grad_clip: global
     loss_reduction: agent_mean

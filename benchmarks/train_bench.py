@@ -95,7 +95,7 @@ def time_per_worker(ns: NavScene, updates: int, hidden: int = 512) -> float:
     opt = ZhuRMSProp(model.parameters(), A2CConfig().rmsprop)
 
     def one_update() -> None:
-        loss, n = per_worker_loss(model, env, g, value_coef=0.5)
+        loss, n = per_worker_loss(model, env, g)  # Zhu's value loss: value_coef 0.25
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 40.0)

@@ -38,6 +38,7 @@ drl:
   lr: 1.0e-3                          # constant: 3e-3 left the policy uniform, 1e-3 learned
   anneal_lr: false
   clip_reward: true                   # original: rewards clipped to [-1, 1] in training
+  bootstrap_truncation: false         # original: an episode cut at train.env.max_episode_steps is terminal; true bootstraps it from V
   grad_clip_norm: 40.0                # original
   grad_clip: global                   # global | per_variable (the original's tf.clip_by_norm per variable)
   loss_reduction: agent_mean          # agent_mean (sum over t, mean over agents) | frame_mean

@@ -190,7 +190,9 @@ class NavEnv:
     # -- stepping -------------------------------------------------------------------------------
     def step(self, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
         """Advance all agents by ``action`` (B,). Returns (reward (B,) float32, done (B,) bool,
-        info of the finished episodes: length, return, reached, start_dist, final_dist)."""
+        info of the finished episodes: length, return, reached, start_dist, final_dist, scene, and
+        for telling the two ends apart: ``truncated`` (cut at ``max_episode_steps``, not reached),
+        ``agent`` (their indices), ``final_history`` and ``final_target`` (before the reset))."""
         cfg = self.cfg
         nxt = self.scenes.succ[self.state, action]
         blocked = self.scenes.blocked[self.state, action]
@@ -203,7 +205,8 @@ class NavEnv:
         self.history = torch.cat([self.history[:, 1:], nxt[:, None]], dim=1)
         self.steps += 1
         self.ep_return += reward.double()
-        done = reached | (self.steps >= cfg.max_episode_steps)
+        truncated = ~reached & (self.steps >= cfg.max_episode_steps)
+        done = reached | truncated
         info: dict[str, torch.Tensor] = {}
         if bool(done.any()):
             idx = done.nonzero().squeeze(1)
@@ -215,6 +218,10 @@ class NavEnv:
                 "start_dist": self.start_dist[idx].clone(),
                 "final_dist": self.scenes.pair_dist[self.pair[idx], local].long(),
                 "scene": self.scene[idx].clone(),
+                "truncated": truncated[idx].clone(),
+                "agent": idx.clone(),
+                "final_history": self.history[idx].clone(),
+                "final_target": self.target[idx].clone(),
             }
             self._reset(idx)
         return reward, done, info

@@ -64,3 +64,50 @@ def test_incompatible_model_refused(setup):
         check_compatible(model, "a", 1280)
     with pytest.raises(ValueError, match="no head for scene 'c'.*2 heads"):
         check_compatible(model, "c", 32)
+
+
+def test_the_evaluator_steps_as_the_training_environment_does(setup):
+    """One step semantics: blocked moves stay put, the history shifts in the new state (a repeated
+    state when blocked), an episode ends on reaching the target. Driving the training environment
+    (NavEnv) with the evaluator's policy and draws gives the evaluator's episodes, step for step."""
+    from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
+    from pipeline.nav.evaluation import _sample
+
+    scene, feats, model = setup
+    rng = np.random.default_rng(11)
+    ft = torch.from_numpy(feats)
+    pairs = [tuple(int(v) for v in rng.integers(scene.num_states, size=2)) for _ in range(6)]
+    pairs = [(t, s) for t, s in pairs if t != s]
+    from pipeline.scenes.graph import distances_to
+
+    targets = np.array(sorted({t for t, _ in pairs}), np.int64)  # the fixture's features, as the evaluator's
+    ss = SceneSet([NavScene(scene.name, feats, scene.graph.astype(np.int64), targets,
+                            distances_to(scene.graph, targets))])
+    compared = 0
+    for t, s in pairs:
+        if scene.distance[s, t] < 0:
+            continue
+        ref = run_episodes_loop(model, 1, feats, scene.graph, [t], [s], max_steps=200,
+                                generator=torch.Generator().manual_seed(5))
+        env = NavEnv(ss, 1, EnvConfig(max_episode_steps=10_000), torch.Generator().manual_seed(0))
+        sd = env.state_dict()
+        sd.update(pair=torch.tensor([ss.scenes[0].train_targets.tolist().index(t)]), target=torch.tensor([t]),
+                  state=torch.tensor([s]), history=torch.full((1, 4), s), steps=torch.zeros(1, dtype=torch.int64))
+        env.load_state_dict(sd)
+        gen, steps, state = torch.Generator().manual_seed(5), 0, s
+        while steps < 200:
+            logits, _ = model.reference(ft, env.history, env.target, torch.tensor([1]))
+            a = _sample(torch.softmax(logits, -1), gen)
+            before = env.state.clone()
+            _, done, info = env.step(a)
+            steps += 1
+            if bool(done[0]):
+                state = t
+                assert info["reached"].tolist() == [True] and int(info["length"][0]) == steps
+                break
+            state = int(env.state[0])
+            nxt = int(scene.graph[int(before[0]), int(a[0])])
+            assert state == (int(before[0]) if nxt < 0 else nxt)  # a blocked move stays put
+        assert (steps, state) == (int(ref.steps[0]), int(ref.final_state[0])), (t, s)
+        compared += 1
+    assert compared >= 3

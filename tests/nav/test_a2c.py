@@ -192,3 +192,90 @@ def test_auto_first_layer_picks_frames_below_state_count():
     big = A2C(model, ss, A2CConfig(num_envs_per_scene=64), EnvConfig(), g)
     assert small.frames_per_update < ss.num_states and small.first_layer == "frames"
     assert big.frames_per_update >= ss.num_states and big.first_layer == "tables"
+
+
+def test_batched_update_gives_the_per_worker_reference_gradient():
+    """One agent, one rollout that reaches no goal: A2C.update (tables or sparse first layer, rollout
+    without autograd, then one recomputed forward) gives the loss and gradient of the original's
+    per-worker step (:func:`per_worker_loss`, plain per-frame forward), with the shipped config."""
+    import copy
+
+    from pipeline.config import compose
+    from pipeline.nav.algorithms.a2c import per_worker_loss
+    from pipeline.nav.schedule import train_config
+
+    shipped = train_config(compose()["train"]).drl
+    for first_layer in ("tables", "frames"):
+        cfg = A2CConfig(**{**shipped.__dict__, "num_envs_per_scene": 1, "first_layer": first_layer,
+                           "grad_clip_norm": 0.0})
+        ss = SceneSet([NavScene.from_scene(corridor_scene(n=40), [0])])
+        for seed in range(100):  # a start more than t_max steps from the target: no episode ends
+            g = torch.Generator().manual_seed(seed)
+            model = SiameseActorCritic(16, ss.names, 32, generator=g)
+            a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=100), g)
+            if int(a2c.env.start_dist[0]) > cfg.t_max:
+                break
+        reference_model = copy.deepcopy(model)
+        env = NavEnv(ss, 1, EnvConfig(max_episode_steps=100), torch.Generator())
+        env.load_state_dict(a2c.env.state_dict())
+        gen = torch.Generator()
+        gen.set_state(g.get_state())
+        stats = a2c.update(0.0)  # lr 0: the weights stay, the gradient stays in .grad
+        loss, frames = per_worker_loss(reference_model, env, gen, t_max=cfg.t_max, gamma=cfg.gamma,
+                                       beta=cfg.entropy_beta, value_coef=cfg.value_coef)
+        loss.backward()
+        assert frames == cfg.t_max and stats["frames"] == cfg.t_max
+        assert math.isclose(stats["loss"], float(loss.detach()), rel_tol=1e-4, abs_tol=1e-6), first_layer
+        for (name, p), q in zip(model.named_parameters(), reference_model.parameters()):
+            if q.grad is None:
+                assert p.grad is None or not p.grad.any(), name
+                continue
+            assert torch.allclose(p.grad, q.grad, rtol=1e-3, atol=1e-6), (first_layer, name)
+
+
+def test_an_episode_cut_at_the_step_cap_is_terminal_as_in_the_original():
+    """Zhu's code merges the cap and the goal into one `done`: the return at the capped step is its
+    reward alone (no bootstrap from the value of the state it stopped in)."""
+    ss = SceneSet([NavScene.from_scene(corridor_scene(n=40), [0])])
+    g = torch.Generator().manual_seed(0)
+    model = SiameseActorCritic(16, ss.names, 32, generator=g)
+    cfg = A2CConfig(num_envs_per_scene=8, t_max=5)
+    a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=3), g)
+    a2c.update(0.0)
+    ro = a2c.last_rollout
+    capped = ro["dones"] & (ro["rewards"] < 0)  # done without the goal reward: the cap
+    assert capped.any()
+    assert torch.allclose(ro["returns"][capped], ro["rewards"][capped])
+
+
+def test_bootstrap_truncation_adds_the_value_of_the_state_an_episode_was_cut_in():
+    """With every value V = c (a value head of zero weights and bias c), a step cut at the cap has
+    return r + gamma * c with ``bootstrap_truncation``, r without (Zhu); steps that reach the
+    goal are terminal either way."""
+    c = 2.5
+    seen = {}
+    for flag in (False, True):
+        ss = SceneSet([NavScene.from_scene(corridor_scene(n=12), [0])])
+        g = torch.Generator().manual_seed(1)
+        model = SiameseActorCritic(16, ss.names, 32, generator=g)
+        with torch.no_grad():
+            model.heads[0].value.weight.zero_()
+            model.heads[0].value.bias.fill_(c)
+        cfg = A2CConfig(num_envs_per_scene=16, t_max=5, bootstrap_truncation=flag)
+        a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=3), g)
+        a2c.update(0.0)
+        seen[flag] = a2c.last_rollout
+    for ro in seen.values():
+        capped = ro["dones"] & (ro["rewards"] < 0)  # done without the goal reward: the cap
+        reached = ro["dones"] & (ro["rewards"] > 0)
+        assert capped.any()
+        assert torch.allclose(ro["returns"][reached], ro["rewards"][reached])
+    off, on = seen[False], seen[True]
+    assert torch.equal(off["rewards"], on["rewards"]) and torch.equal(off["dones"], on["dones"])  # same rollout
+    capped = off["dones"] & (off["rewards"] < 0)
+    assert torch.allclose(off["returns"][capped], off["rewards"][capped])
+    assert torch.allclose(on["returns"][capped], on["rewards"][capped] + cfg.gamma * c)
+    # before a cut the return discounts it: R_{t-1} = r_{t-1} + gamma R_t
+    t, b = capped.nonzero()[0].tolist()
+    if t > 0 and not bool(on["dones"][t - 1, b]):
+        assert torch.isclose(on["returns"][t - 1, b], on["rewards"][t - 1, b] + cfg.gamma * on["returns"][t, b])

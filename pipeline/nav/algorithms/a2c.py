@@ -18,7 +18,8 @@ Per update, for agent b and step t (frames are env steps: ``B`` per step, never 
 
 Summing over t and averaging over agents gives each update the gradient scale of one A3C
 worker's update. Like the original, an episode cut at the step cap counts as terminal (no
-bootstrap), and an agent whose episode ends inside a rollout continues with a new episode.
+bootstrap; ``bootstrap_truncation`` bootstraps it from the value of the state it was cut in),
+and an agent whose episode ends inside a rollout continues with a new episode.
 
 The original's choices are flags (:class:`A2CConfig`) with its values as defaults.
 """
@@ -92,6 +93,10 @@ class A2CConfig:
     """anneal lr linearly to 0 over the phase's budget (original)"""
     clip_reward: bool = True
     """clip training rewards to [-1, 1] (original); logged returns are never clipped"""
+    bootstrap_truncation: bool = False
+    """an episode cut at ``train.env.max_episode_steps`` without reaching its target bootstraps its
+    return from the value of the state it stopped in (R = r + gamma V(s_cut)): the cap is a time
+    limit, not part of the task. False (the original): the cap is terminal, R = r"""
     grad_clip_norm: float = 40.0
     """gradient-norm clip (original 40); 0 disables"""
     grad_clip: GradClip = "global"
@@ -281,6 +286,7 @@ class A2C:
         episodes: dict[str, list] = {"length": [], "return": [], "reached": []}
         rewards: list[torch.Tensor] = []
         dones: list[torch.Tensor] = []
+        cuts: list[tuple[int, dict[str, torch.Tensor]]] = []  # (step, info) of episodes cut at the cap
 
         def step(a: torch.Tensor) -> None:
             r, d, info = env.step(a)
@@ -289,6 +295,8 @@ class A2C:
             if info:
                 for k in episodes:
                     episodes[k] += info[k].tolist()
+                if cfg.bootstrap_truncation and bool(info["truncated"].any()):
+                    cuts.append((len(rewards) - 1, info))
 
         # Act without autograd, then one forward + backward over all t_max x B frames of the
         # rollout (one scatter of the first layer's gradient per update, not one per step).
@@ -310,6 +318,16 @@ class A2C:
                 acts.append(a)
                 step(a)
             _, boot = model.heads_forward(trunk(env.history, env.target, False), self.groups)
+            # the value of each cut episode's last state: its reward gets gamma V(s_cut) added
+            # before the n-step sum (which stops at the cut, as at any end)
+            returns_rewards = [r.clone() for r in rewards] if cuts else rewards
+            for t_cut, info in cuts:
+                agents = info["agent"][info["truncated"]]
+                hist_all, tgt_all = env.history.clone(), env.target.clone()
+                hist_all[agents] = info["final_history"][info["truncated"]]
+                tgt_all[agents] = info["final_target"][info["truncated"]]
+                _, v_cut = model.heads_forward(trunk(hist_all, tgt_all, False), self.groups)
+                returns_rewards[t_cut][agents] += cfg.gamma * v_cut.float()[agents]
         t, b = cfg.t_max, env.num_envs
         # agent-major order keeps each scene's frames contiguous for its head
         hist = torch.stack(hists).transpose(0, 1).reshape(b * t, -1)
@@ -323,7 +341,7 @@ class A2C:
         logp_a = logp.gather(1, a[:, None]).squeeze(1).view(b, t).t()
         entropy = (-(logp.exp() * logp).sum(1)).view(b, t).t()
         value = v.view(b, t).t()
-        returns = nstep_returns(torch.stack(rewards), torch.stack(dones), boot, cfg.gamma)
+        returns = nstep_returns(torch.stack(returns_rewards), torch.stack(dones), boot, cfg.gamma)
         self.last_rollout = {"rewards": torch.stack(rewards), "dones": torch.stack(dones), "returns": returns,
                              "bootstrap": boot}
         loss, parts = a2c_loss(logp_a, entropy, value, returns, cfg.entropy_beta, cfg.value_coef, cfg.loss_reduction)
