@@ -51,7 +51,8 @@ class Scene:
     """
 
     observation: np.ndarray  # (N, H, W, 3) uint8
-    resnet_feature: np.ndarray  # (N, K, D) float32
+    resnet_feature: np.ndarray  # (N, K, D) float32: the encoder's features (the THOR schema's name;
+    # a dump's `encoder` attribute says which network made them, e.g. EfficientNet-Lite0 for ours)
     location: np.ndarray  # (N, 2) float32
     rotation: np.ndarray  # (N,) int64
     graph: np.ndarray  # (N, 4) int64

@@ -1,1 +1,2 @@
-"""Navigation training algorithms: advantage actor-critic (`a2c`) and behavioural cloning (`bc`)."""
+"""Navigation training algorithms: advantage actor-critic (`a2c`), behavioural cloning (`bc`) and
+DAgger (`dagger`), listed in `registry`."""

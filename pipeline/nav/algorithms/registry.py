@@ -1,9 +1,12 @@
 """The navigation training algorithms, one entry each: the schedule parser, the runner, the
 training curves and the report read what an algorithm is from here.
 
-Adding an algorithm is its module under ``pipeline/nav/algorithms/`` (a trainer with
-``update(lr) -> dict``, ``state_dict()``, ``load_state_dict()``), its config field in
-:class:`pipeline.nav.schedule.TrainConfig`, and one entry in ``ALGORITHMS``.
+Adding an algorithm takes, today: its module under ``pipeline/nav/algorithms/`` (a trainer with
+``update(lr) -> dict``, ``state_dict()``, ``load_state_dict()``) and one entry in ``ALGORITHMS``;
+its config dataclass as a field of :class:`pipeline.nav.schedule.TrainConfig` and its section in
+``conf/train/default.yaml``; ``train.<section>`` in the train stage's params in ``dvc.yaml``; any
+statistic it wants logged beyond the fixed keys of ``pipeline.nav.train._aggregate``; and a
+schedule in ``conf/schedule/`` that names it.
 """
 
 from __future__ import annotations

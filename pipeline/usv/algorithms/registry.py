@@ -1,7 +1,8 @@
 """The USV learning methods, one entry each: what the stage trains and what the report calls it.
 
 Adding a method is its module under ``pipeline/usv/algorithms/`` plus one entry in ``METHODS``;
-the train stage, the evaluation, the ablations and the report read everything else from here.
+the train stage, the evaluation, the ablations and the report's rows read everything else from
+here (the report also names ``bc`` for its title and paths panels: the method beyond the study).
 """
 
 from __future__ import annotations
