@@ -7,7 +7,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup system-deps browser-deps vega repro test bench plots params exp-show clean-venv
+.PHONY: setup system-deps browser-deps vega repro pull test bench plots params exp-show clean-venv
 
 setup: $(STAMP) system-deps vega
 
@@ -35,6 +35,10 @@ params: setup
 
 repro: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(VENV)/bin/dvc repro
+
+# The cached outputs of the committed dvc.lock from the `storage` remote (.dvc/config; README).
+pull: setup
+	$(VENV)/bin/dvc pull
 
 test: setup browser-deps
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q

@@ -175,6 +175,29 @@ def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_
     assert recovered == interrupted and not diff, diff[:10]
 
 
+def test_a_clone_pulls_the_results_from_the_remote_and_reruns_nothing(smoke_repo, tmp_path_factory):
+    """The remote convention (.dvc/config: remote `storage`, a directory beside the repository by
+    default, pointed elsewhere with `dvc remote modify --local`): the run's author pushes the cached
+    outputs and commits dvc.lock with the small ones; a clone pulls, is up to date, reruns nothing."""
+    repo, _ = smoke_repo
+    remote = tmp_path_factory.mktemp("remote")
+    _dvc(repo, "remote", "modify", "--local", "storage", "url", str(remote))
+    _dvc(repo, "push")
+    git = ["git", "-c", "user.name=smoke", "-c", "user.email=smoke@localhost"]
+    subprocess.run([*git, "add", "-A"], cwd=repo, check=True, capture_output=True)
+    subprocess.run([*git, "commit", "-qm", "smoke results"], cwd=repo, check=True, capture_output=True)
+    clone = tmp_path_factory.mktemp("clone") / "repo"
+    subprocess.run(["git", "clone", "-q", str(repo), str(clone)], check=True)
+    assert _dvc(clone, "remote", "list").split()[:1] == ["storage"]
+    _dvc(clone, "remote", "modify", "--local", "storage", "url", str(remote))
+    _dvc(clone, "pull")
+    assert "up to date" in _dvc(clone, "status")
+    out = _dvc(clone, "repro")
+    assert "Running stage" not in out, out[-2000:]
+    for rel in ("models/drl1/seed0/model.pt", "data/scenes/grid_a.h5", "models/usv"):
+        assert (clone / rel).exists(), rel
+
+
 def test_reports_hold_numbers(smoke_repo):
     repo, _ = smoke_repo
     import pandas as pd
