@@ -126,7 +126,7 @@ def test_second_repro_does_nothing(smoke_repo):
 SOAK_SEED, SOAK_KILLS = 2024, 5
 
 
-def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_path_factory):
+def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_path_factory, capsys):
     """Fault soak: the smoke `dvc repro` is killed with SIGKILL (DVC and the stage it runs, as a
     laptop's power loss or a preempted job would) at seeded moments spread over its run, rerun after
     each, and at the end every output equals the uninterrupted run's (clock fields masked, see
@@ -169,8 +169,9 @@ def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_
     status = _dvc(repo, "status")
     assert "changed" not in status and "modified" not in status, status
     diff, compared = differing(reference, repo)
-    print(f"{interrupted} interruptions, {recovered} recovered, {len(diff)} outputs differ ({compared} compared); "
-          f"killed in: {', '.join(killed_in)}")
+    with capsys.disabled():  # shown by a plain `pytest -q` too
+        print(f"\nfault soak: {interrupted} interruptions, {recovered} recovered, {len(diff)} outputs differ "
+              f"({compared} compared); killed in: {', '.join(killed_in)}")
     assert interrupted >= 3, f"only {interrupted} of {SOAK_KILLS} kills landed before the run ended"
     assert recovered == interrupted and not diff, diff[:10]
 
