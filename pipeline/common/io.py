@@ -89,6 +89,24 @@ def load_torch(path: str | os.PathLike) -> Any:
                          "are loaded") from None
 
 
+def first_line(exc: BaseException, limit: int = 100) -> str:
+    """The first line of an exception's message, cut to ``limit`` characters, for a one-line error."""
+    return (str(exc).strip() or "no detail").splitlines()[0][:limit]
+
+
+@contextlib.contextmanager
+def reading_torch_file(path: str | os.PathLike, what: str, remedy: str) -> Iterator[None]:
+    """Around reading the torch file ``path`` and rebuilding ``what`` from it: a pickle that would run
+    code, or any other failure (missing, truncated, another kind of file), becomes one
+    :class:`InputError` line naming the file and ending in ``remedy``."""
+    try:
+        yield
+    except UnsafeFile as exc:
+        raise InputError(f"{path}: refused: {exc}; {remedy}") from None
+    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
+        raise InputError(f"{path}: not a readable {what} ({type(exc).__name__}: {first_line(exc)}); {remedy}") from None
+
+
 def save_torch(path: str | os.PathLike, obj: Any) -> None:
     """``torch.save(obj)`` to ``path`` atomically. Through a file object: given a path, torch.save
     names the zip's root folder after the (here temporary) file, so equal weights would get

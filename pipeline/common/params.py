@@ -127,10 +127,8 @@ def literal_choices(hint: Any) -> tuple[Any, ...] | None:
     (a list of choices) or ``Literal[...] | None``; None for any other annotation."""
     if get_origin(hint) is Literal:
         return get_args(hint)
-    args = [a for a in get_args(hint) if a is not Ellipsis and a is not type(None)]
-    if get_origin(hint) in (tuple, list) or (args and len(args) == 1):
-        return literal_choices(args[0]) if len(args) == 1 else None
-    return None
+    inner = [a for a in get_args(hint) if a is not Ellipsis and a is not type(None)]
+    return literal_choices(inner[0]) if len(inner) == 1 else None
 
 
 def field_choices(cls: type) -> dict[str, tuple[Any, ...]]:
@@ -167,8 +165,3 @@ def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **ove
         message = str(e)
         raise type(e)(message if message.startswith(where) else f"{where}: {message}") from None
 
-
-def choose(value: str, valid: dict[str, Any] | list[str] | tuple[str, ...], *, key: str) -> str:
-    """Check that ``value`` is one of ``valid`` (a registry's names); the error lists them."""
-    check_choice(value, tuple(sorted(valid)), key)
-    return value

@@ -209,20 +209,14 @@ def load_model(path: str | os.PathLike) -> SiameseActorCritic:
     """Rebuild a network saved by :func:`save_model` (for the evaluate stage); a file that is not
     one, or whose pickle would run code, is refused in one line naming it."""
     from pipeline.common.errors import InputError
-    from pipeline.common.io import UnsafeFile, load_torch
+    from pipeline.common.io import load_torch, reading_torch_file
 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such model file (train it first: dvc repro)")
-    try:
+    with reading_torch_file(path, "model saved by the train stage",
+                            "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>) or pull it again"):
         ck = load_torch(path)
         model = SiameseActorCritic(ck["feature_dim"], ck["scene_names"], ck["hidden"])
         model.load_state_dict(ck["state_dict"])
-    except UnsafeFile as exc:
-        raise InputError(f"{path}: refused: {exc}; it was not written by the train stage (or was altered): "
-                         "rerun it (dvc repro -f -s train@<schedule>-<seed>) or pull the model again") from None
-    except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError, KeyError...
-        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
-        raise InputError(f"{path}: not a readable model saved by the train stage ({type(exc).__name__}: {detail}); "
-                         "rerun its train stage (dvc repro -f -s train@<schedule>-<seed>)") from None
     return model  # float32 throughout: evaluation never uses the training precision

@@ -26,7 +26,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import torch
 
-from pipeline.common.io import UnsafeFile, load_torch, save_torch
+from pipeline.common.io import UnsafeFile, first_line, load_torch, save_torch
 from pipeline.nav.algorithms.a2c import linear_lr
 from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
 from pipeline.nav.datasets import BCDataset
@@ -142,8 +142,7 @@ def read_checkpoint(path: Path) -> dict[str, Any] | None:
         print(f"note: {path}: refused ({exc}); starting afresh")
         return None
     except Exception as exc:  # torch raises EOFError, RuntimeError, UnpicklingError... for a bad file
-        detail = (str(exc).strip() or "no detail").splitlines()[0][:80]
-        print(f"note: {path}: unreadable checkpoint ({type(exc).__name__}: {detail}); starting afresh")
+        print(f"note: {path}: unreadable checkpoint ({type(exc).__name__}: {first_line(exc, 80)}); starting afresh")
         return None
     if not isinstance(loaded, dict) or "config_hash" not in loaded:
         print(f"note: {path}: not a training checkpoint; starting afresh")

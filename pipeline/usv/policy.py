@@ -189,18 +189,11 @@ def load_actor(model_dir) -> tuple[Actor, dict]:
     whose pickle would run code: it is read weights-only) is refused in one line naming it."""
     from pathlib import Path
 
-    from pipeline.common.errors import InputError
-    from pipeline.common.io import UnsafeFile, load_torch
+    from pipeline.common.io import load_torch, reading_torch_file
 
     path = Path(model_dir) / "policy.pt"
-    try:
+    with reading_torch_file(path, "policy saved by the usv_train stage", "rerun its usv_train stage or pull it again"):
         blob = load_torch(path)
         actor = build_actor(blob["meta"])
         actor.load_state_dict(blob["state_dict"])
-    except UnsafeFile as exc:
-        raise InputError(f"{path}: refused: {exc}; rerun its usv_train stage or pull the policy again") from None
-    except Exception as exc:  # missing, truncated, or another kind of file
-        detail = (str(exc).strip() or "no detail").splitlines()[0][:100]
-        raise InputError(f"{path}: not a policy saved by the usv_train stage ({type(exc).__name__}: {detail}); "
-                         "rerun its usv_train stage") from None
     return actor, blob["meta"]

@@ -195,6 +195,7 @@ def test_num_train_targets_null_means_every_other_state(tmp_path):
     from pipeline.config import main
 
     assert main(["--out", str(tmp_path / "p.yaml"), "splits.num_train_targets=null"]) == 0
+    assert yaml.safe_load((tmp_path / "p.yaml").read_text())["splits"]["num_train_targets"] is None
 
 
 def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):

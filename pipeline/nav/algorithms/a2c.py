@@ -322,12 +322,11 @@ class A2C:
             # before the n-step sum (which stops at the cut, as at any end)
             returns_rewards = [r.clone() for r in rewards] if cuts else rewards
             for t_cut, info in cuts:
-                agents = info["agent"][info["truncated"]]
-                hist_all, tgt_all = env.history.clone(), env.target.clone()
-                hist_all[agents] = info["final_history"][info["truncated"]]
-                tgt_all[agents] = info["final_target"][info["truncated"]]
-                _, v_cut = model.heads_forward(trunk(hist_all, tgt_all, False), self.groups)
-                returns_rewards[t_cut][agents] += cfg.gamma * v_cut.float()[agents]
+                cut = info["truncated"]
+                agents = info["agent"][cut]  # ascending, so each scene's agents are contiguous
+                _, v_cut = model.heads_forward(trunk(info["final_history"][cut], info["final_target"][cut], False),
+                                               contiguous_groups(env.scene[agents]))
+                returns_rewards[t_cut][agents] += cfg.gamma * v_cut.float()
         t, b = cfg.t_max, env.num_envs
         # agent-major order keeps each scene's frames contiguous for its head
         hist = torch.stack(hists).transpose(0, 1).reshape(b * t, -1)
