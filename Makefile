@@ -33,7 +33,9 @@ vega:
 params: setup
 	$(PY) -m pipeline.config
 
+# A dvc.lock cut short by a kill while DVC rewrote it is repaired first (pipeline/lockfile.py).
 repro: setup
+	$(PY) -m pipeline.lockfile
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(VENV)/bin/dvc repro
 
 # The cached outputs of the committed dvc.lock from the `storage` remote (.dvc/config; README).

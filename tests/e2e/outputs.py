@@ -1,6 +1,7 @@
 """Compare the DVC outputs of two runs of the pipeline, byte for byte where nothing but the
 computation decides the bytes, with the wall-clock fields masked where the clock is part of a
-file (training seconds, frames per second, dvclive's timestamps, a dump's build time).
+file (training seconds, frames per second, dvclive's timestamps, a dump's build time), and the
+flag saying a training run resumed.
 
 Used by the end-to-end tests: an interrupted-and-resumed run must give what an uninterrupted one
 gives, and a change that claims to leave the results alone can be checked the same way.
@@ -13,8 +14,10 @@ import json
 import re
 from pathlib import Path
 
-# A key or column that holds a clock reading or a rate per second.
-WALL = re.compile(r"(seconds|wall|timestamp|elapsed|per_s(ec)?$|_s$|fps|per_second|/s\b|minutes)", re.I)
+# A key or column that says how the run went, not what it computed: a clock reading, a rate per
+# second, or whether training resumed from a checkpoint (phases.json records it, so a reader of a
+# committed run knows it was interrupted).
+HOW_IT_RAN = re.compile(r"(seconds|wall|timestamp|elapsed|per_s(ec)?$|_s$|fps|per_second|/s\b|minutes|^resumed$)", re.I)
 # Figures drawn against the clock: evaluation against training seconds (its data is compared
 # through the CSV beside it, seconds masked).
 CLOCK_FILES = re.compile(r"learning_curves\.png$")
@@ -40,7 +43,7 @@ def output_files(repo: Path) -> list[str]:
 
 def _mask(obj):
     if isinstance(obj, dict):
-        return {k: _mask(v) for k, v in obj.items() if not WALL.search(str(k))}
+        return {k: _mask(v) for k, v in obj.items() if not HOW_IT_RAN.search(str(k))}
     if isinstance(obj, list):
         return [_mask(v) for v in obj]
     return obj
@@ -50,7 +53,7 @@ def _table(data: bytes, sep: str):
     import pandas as pd
 
     df = pd.read_csv(io.BytesIO(data), sep=sep)
-    return df[[c for c in df.columns if not WALL.search(str(c))]].to_csv(index=False)
+    return df[[c for c in df.columns if not HOW_IT_RAN.search(str(c))]].to_csv(index=False)
 
 
 def _h5(path: Path):
@@ -59,7 +62,7 @@ def _h5(path: Path):
 
     out = {}
     with h5py.File(path, "r") as fh:
-        out["attrs"] = {k: str(v) for k, v in fh.attrs.items() if not WALL.search(k)}
+        out["attrs"] = {k: str(v) for k, v in fh.attrs.items() if not HOW_IT_RAN.search(k)}
         for k in fh:
             out[k] = np.asarray(fh[k][()]).tobytes()
     return out
@@ -73,7 +76,7 @@ def _markdown(text: str) -> list[str]:
         if line.startswith("|"):
             cells = line.strip().strip("|").split("|")
             if not clock_cols and not set(line) <= set("|-: "):
-                clock_cols = {i for i, c in enumerate(cells) if WALL.search(c)} or {-1}
+                clock_cols = {i for i, c in enumerate(cells) if HOW_IT_RAN.search(c)} or {-1}
             line = "|".join(c for i, c in enumerate(cells) if i not in clock_cols)
         else:
             clock_cols = set()

@@ -13,6 +13,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -83,15 +84,120 @@ def _init_smoke_repo(repo: Path, overrides: tuple[str, ...] = ()) -> Path:
     return repo
 
 
-_SECONDS: dict[str, float] = {}  # wall time of the uninterrupted smoke run (the fault soak spreads its kills over it)
+SOAK_SEED, SOAK_KILLS = 2024, 5
+SOAK_LOCK_KILL = 2  # this kill (0-based) lands while DVC rewrites dvc.lock, cutting it short
+
+
+class _FaultSoak(threading.Thread):
+    """The fault soak's interrupted `dvc repro`, in its own copy of the smoke repo, run beside the
+    uninterrupted one (each stage runs on one thread, so the two runs share the two cores rather
+    than the soak waiting for the reference). It is killed with SIGKILL (DVC and the stage it runs,
+    as a laptop's power loss or a preempted job would) at SOAK_KILLS seeded moments, and rerun after
+    each: a moment is the start of the k-th stage counted over all the runs (one k in each of
+    SOAK_KILLS equal slices of 90 % of the graph's stages; a rerun redoes the stage it lost, so
+    later kills land earlier in the pipeline than their slice) plus a seeded 0-3 s into it. Kill
+    SOAK_LOCK_KILL instead waits for DVC's next rewrite of dvc.lock and strikes while the file is
+    shorter than it was: every later run first repairs it, as `make repro` does."""
+
+    def __init__(self, repo: Path):
+        super().__init__(daemon=True)
+        self.repo, self.error = repo, None
+        self.interrupted = self.recovered = 0  # recovered: a kill after which the rerun got going again (or finished)
+        self.killed_in: list[str] = []
+        self.lock_repairs = 0  # runs that found dvc.lock cut short by the kill before them
+        self.lock_cut = False  # kill SOAK_LOCK_KILL struck part-way through a rewrite of dvc.lock
+
+    def run(self) -> None:
+        try:
+            self._soak()
+        except BaseException as exc:  # re-raised by the test
+            self.error = exc
+
+    def _soak(self) -> None:
+        from dvc.repo import Repo
+
+        with Repo(str(self.repo)) as r:
+            n_stages = len(r.index.stages)
+        rng = random.Random(SOAK_SEED)
+        moments = [(int((i + rng.random()) / SOAK_KILLS * 0.9 * n_stages) + 1, rng.uniform(0.0, 3.0))
+                   for i in range(SOAK_KILLS)]
+        started_before, finished = 0, False  # stage starts in the earlier (killed) runs
+        log = self.repo.parent / "soak.log"
+        for i, (kth, delay) in enumerate(moments):
+            self._repair_lock()  # as `make repro` does before `dvc repro`
+            with open(log, "w") as fh:  # a file, not a pipe: a full pipe would stall the run it watches
+                proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro"], cwd=self.repo, start_new_session=True,
+                                        env={**_env(), "PYTHONUNBUFFERED": "1"}, stdout=fh, stderr=subprocess.STDOUT)
+                while proc.poll() is None and started_before + len(_running(log.read_text())) < kth:
+                    time.sleep(0.1)
+                try:
+                    if i == SOAK_LOCK_KILL and proc.poll() is None:
+                        self.lock_cut = _await_lock_rewrite(proc, self.repo / "dvc.lock")
+                        delay = 0.0
+                    rc = proc.wait(timeout=delay) if proc.poll() is None else proc.returncode
+                except subprocess.TimeoutExpired:
+                    rc = None
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
+            out = log.read_text()
+            if rc is not None:  # it ended before this moment: it must have ended well
+                assert rc == 0, f"dvc repro after {self.interrupted} kills failed:\n{out[-3000:]}"
+                self.recovered += self.interrupted > 0
+                finished = True
+                break
+            self.recovered += self.interrupted > 0  # still running at the next moment: it did not refuse to start
+            running = _running(out)
+            started_before += len(running)
+            self.killed_in.append(running[-1] if running else "(between stages)")
+            self.interrupted += 1
+        self._repair_lock()
+        _dvc(self.repo, "repro")  # to the end (nothing to do if the loop's last run finished)
+        self.recovered += not finished and self.interrupted > 0
+
+    def _repair_lock(self) -> None:
+        """pipeline/lockfile.py: a kill while DVC rewrote dvc.lock leaves it cut short."""
+        proc = subprocess.run([sys.executable, "-m", "pipeline.lockfile"], cwd=self.repo, env=_env(),
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        self.lock_repairs += "cut short" in proc.stdout
+
+
+def _await_lock_rewrite(proc: subprocess.Popen, lock: Path, patience_s: float = 60.0) -> bool:
+    """Return once ``proc`` (a `dvc repro`) is part-way through rewriting ``lock``: DVC opens it for
+    writing (which empties it) and writes it out in buffered chunks, so the file is then shorter
+    than the last whole one. Polled every 2 ms; True if it saw that, False after ``patience_s`` or
+    when the run ended first."""
+    def size() -> int:
+        try:
+            return lock.stat().st_size
+        except FileNotFoundError:
+            return 0
+
+    whole, deadline = size(), time.monotonic() + patience_s
+    while proc.poll() is None and time.monotonic() < deadline:
+        now = size()
+        if 0 < now < whole:
+            return True
+        if now > whole:  # a rewrite finished between two polls
+            whole = now
+        time.sleep(0.002)
+    return False
+
+
+def _running(log: str) -> list[str]:
+    """The stages a `dvc repro` log says it started, in order."""
+    return [line.split("'")[1] for line in log.splitlines() if line.startswith("Running stage '")]
+
+
+_SOAK: dict[str, _FaultSoak] = {}
 
 
 @pytest.fixture(scope="module")
 def smoke_repo(tmp_path_factory):
     repo = _init_smoke_repo(tmp_path_factory.mktemp("repo"))
-    t0 = time.perf_counter()
+    soak = _SOAK["soak"] = _FaultSoak(_init_smoke_repo(tmp_path_factory.mktemp("soak")))
+    soak.start()
     out = _dvc(repo, "repro")
-    _SECONDS["smoke"] = time.perf_counter() - t0
     return repo, out
 
 
@@ -123,57 +229,27 @@ def test_second_repro_does_nothing(smoke_repo):
     assert "Running stage" not in out, out
 
 
-SOAK_SEED, SOAK_KILLS = 2024, 5
-
-
-def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, tmp_path_factory, capsys):
-    """Fault soak: the smoke `dvc repro` is killed with SIGKILL (DVC and the stage it runs, as a
-    laptop's power loss or a preempted job would) at seeded moments spread over its run, rerun after
-    each, and at the end every output equals the uninterrupted run's (clock fields masked, see
-    tests/e2e/outputs.py) and `dvc status` is clean. Runs before the tests that edit the smoke repo."""
+def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, capsys):
+    """Fault soak (:class:`_FaultSoak`, run beside the reference run): after its kills and reruns,
+    every output equals the uninterrupted run's (clock fields masked, see tests/e2e/outputs.py) and
+    `dvc status` is clean. Runs before the tests that edit the smoke repo."""
     from tests.e2e.outputs import differing
 
     reference, _ = smoke_repo
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("soak"))
-    rng = random.Random(SOAK_SEED)
-    span = _SECONDS["smoke"]
-    # one moment in each of SOAK_KILLS equal slices of 90 % of the uninterrupted run's wall time;
-    # a rerun redoes the stage it lost, so later kills land earlier in the pipeline than in the slice
-    moments = [(i + rng.random()) / SOAK_KILLS * 0.9 * span for i in range(SOAK_KILLS)]
-    interrupted = recovered = 0  # recovered: a kill after which the rerun got going again (or finished)
-    elapsed, finished, killed_in = 0.0, False, []
-    log = repo.parent / "soak.log"
-    for moment in moments:
-        with open(log, "w") as fh:  # a file, not a pipe: a full pipe would stall the run it watches
-            proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro"], cwd=repo, start_new_session=True,
-                                    env={**_env(), "PYTHONUNBUFFERED": "1"}, stdout=fh, stderr=subprocess.STDOUT)
-            try:
-                rc = proc.wait(timeout=max(moment - elapsed, 1.0))
-            except subprocess.TimeoutExpired:
-                rc = None
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        out = log.read_text()
-        if rc is not None:  # it ended before this moment: it must have ended well
-            assert rc == 0, f"dvc repro after {interrupted} kills failed:\n{out[-3000:]}"
-            recovered += interrupted > 0
-            finished = True
-            break
-        recovered += interrupted > 0  # still running at the next moment: it did not refuse to start
-        running = [line.split("'")[1] for line in out.splitlines() if line.startswith("Running stage '")]
-        killed_in.append(running[-1] if running else "(between stages)")
-        interrupted += 1
-        elapsed = moment
-    out = _dvc(repo, "repro")  # to the end (nothing to do if the loop's last run finished)
-    recovered += not finished and interrupted > 0
-    status = _dvc(repo, "status")
+    soak = _SOAK["soak"]
+    soak.join(timeout=1800)
+    assert not soak.is_alive(), "the fault soak did not end in 30 minutes"
+    if soak.error is not None:
+        raise soak.error
+    status = _dvc(soak.repo, "status")
     assert "changed" not in status and "modified" not in status, status
-    diff, compared = differing(reference, repo)
+    diff, compared = differing(reference, soak.repo)
     with capsys.disabled():  # shown by a plain `pytest -q` too
-        print(f"\nfault soak: {interrupted} interruptions, {recovered} recovered, {len(diff)} outputs differ "
-              f"({compared} compared); killed in: {', '.join(killed_in)}")
-    assert interrupted >= 3, f"only {interrupted} of {SOAK_KILLS} kills landed before the run ended"
-    assert recovered == interrupted and not diff, diff[:10]
+        print(f"\nfault soak: {soak.interrupted} interruptions, {soak.recovered} recovered, {len(diff)} outputs differ "
+              f"({compared} compared); killed in: {', '.join(soak.killed_in)}; dvc.lock repaired after "
+              f"{soak.lock_repairs} (kill {SOAK_LOCK_KILL + 1} {'struck' if soak.lock_cut else 'missed'} a rewrite of it)")
+    assert soak.interrupted >= 3, f"only {soak.interrupted} of {SOAK_KILLS} kills landed before the run ended"
+    assert soak.recovered == soak.interrupted and not diff, diff[:10]
 
 
 def test_a_clone_pulls_the_results_from_the_remote_and_reruns_nothing(smoke_repo, tmp_path_factory):

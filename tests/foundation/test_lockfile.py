@@ -1,0 +1,54 @@
+"""A dvc.lock cut short by a kill while DVC rewrote it is repaired to the whole stage records
+before the cut; a lock DVC reads is left alone. Cut at seeded offsets of the committed lock."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pipeline.lockfile import problem, repair
+
+LOCK = Path(__file__).resolve().parents[2] / "dvc.lock"
+
+
+def _stages(text: str) -> dict:
+    return (yaml.load(text, Loader=yaml.CSafeLoader) or {}).get("stages") or {}
+
+
+def test_a_lock_dvc_reads_is_left_as_it_is(tmp_path):
+    lock = tmp_path / "dvc.lock"
+    lock.write_bytes(LOCK.read_bytes())
+    assert repair(lock) is None and lock.read_bytes() == LOCK.read_bytes()
+    assert repair(tmp_path / "missing.lock") is None
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_a_lock_cut_anywhere_keeps_every_whole_stage_before_the_cut(tmp_path, k):
+    full = LOCK.read_text()
+    original = _stages(full)
+    cut = random.Random(17 + k).randrange(len(full) // 20, len(full))  # DVC's `open(..., "w+")` then a partial write
+    lock = tmp_path / "dvc.lock"
+    lock.write_text(full[:cut])
+    if problem(full[:cut]) is None:
+        pytest.skip(f"the cut at {cut} left a lock DVC reads")
+    note = repair(lock, backup=tmp_path / "broken")
+    assert note and "kept" in note and "run-cache" in note
+    assert (tmp_path / "broken").read_text() == full[:cut]  # nothing destroyed
+    repaired = lock.read_text()
+    assert problem(repaired) is None
+    kept = _stages(repaired)
+    assert kept and all(kept[name] == original[name] for name in kept)  # whole records, unchanged
+    names = list(original)
+    # exactly the stages whose records ended before the cut (the one cut, and those after it, go)
+    ended = [n for n, after in zip(names, names[1:]) if full.index(f"\n  {after}:\n") < cut]
+    assert list(kept) == ended
+
+
+def test_a_lock_cut_before_its_first_stage_is_removed(tmp_path):
+    lock = tmp_path / "dvc.lock"
+    lock.write_text("schema: '2.0'\nstag")
+    note = repair(lock, backup=tmp_path / "broken")
+    assert note and "kept 0" in note and not lock.exists() and (tmp_path / "broken").exists()
