@@ -19,7 +19,7 @@ import time
 import numpy as np
 import torch
 
-from pipeline.nav.algorithms.a2c import A2C, A2CConfig, ZhuRMSProp, per_worker_loss
+from pipeline.nav.algorithms.a2c import A2C, A2CConfig, RMSPropConfig, ZhuRMSProp, per_worker_loss
 from pipeline.nav.algorithms.bc import BC, BCConfig
 from pipeline.nav.datasets import build_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
@@ -92,7 +92,7 @@ def time_per_worker(ns: NavScene, updates: int, hidden: int = 512) -> float:
     g = torch.Generator().manual_seed(0)
     model = SiameseActorCritic(ss.feature_dim, ss.names, hidden, generator=g)
     env = NavEnv(ss, 1, EnvConfig(), g)
-    opt = ZhuRMSProp(model.parameters(), A2CConfig().rmsprop)
+    opt = ZhuRMSProp(model.parameters(), RMSPropConfig())
 
     def one_update() -> None:
         loss, n = per_worker_loss(model, env, g)  # Zhu's value loss: value_coef 0.25

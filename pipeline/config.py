@@ -92,7 +92,8 @@ SECTION_RANGES = {
 
 
 # Keys whose documented value null means something (the other numbers must be numbers).
-NULLABLE = ("splits.num_train_targets",)  # null: every state that is not an evaluation target
+NULLABLE = ("splits.num_train_targets",  # null: every state that is not an evaluation target
+            "train.samples_per_unit")  # null: an IL unit is train.frames_per_unit samples
 
 
 def _range_errors(params: dict[str, Any]) -> list[str]:

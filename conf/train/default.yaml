@@ -10,7 +10,7 @@ datasets_seed: 0                      # predecessor draws of the BC "path" histo
 # 1,400); about 6.5 min on 2 cores. An IL unit is 3M samples: 98.6-98.9% BC accuracy, about 65 s.
 # The 30 units of 3 seeds train in about 2 hours.
 frames_per_unit: 21504000             # DRL: environment steps per unit (1,400 updates of 15,360 frames)
-samples_per_unit: 3000000             # IL: training samples per unit
+samples_per_unit: 3000000             # IL: training samples per unit (null: frames_per_unit)
 hidden: 512                           # Zhu: 512
 matmul_dtype: bfloat16                # training matmuls on the CPU's AMX/AVX512-BF16 units (float32 weights and losses); float32 to compare
 checkpoint_every_s: 60.0              # resume checkpoint at least this often

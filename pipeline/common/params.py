@@ -140,7 +140,8 @@ def field_choices(cls: type) -> dict[str, tuple[Any, ...]]:
 
 def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **overrides: Any) -> Any:
     """``cls`` from the mapping ``data`` (a config section at ``where``): unknown keys refused by
-    name, values cast to the type of each field's default and checked against the class's
+    name, values cast to the type of each field's default (null kept where the field's type admits
+None) and checked against the class's
     ``RANGES`` and its fields' ``Literal`` choices, nested dataclasses built the same way, missing
     keys left at their defaults; ``overrides`` are set as given."""
     data = dict(data or {})
@@ -148,9 +149,13 @@ def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **ove
     reject_unknown_keys(data, fields, where=where)
     ranges = getattr(cls, "RANGES", {})
     choices = field_choices(cls)
+    hints = get_type_hints(cls)
     kw = {}
     for name, value in data.items():
         default = fields[name].default
+        if value is None and type(None) in get_args(hints[name]):  # `int | None`: null is a documented value
+            kw[name] = None
+            continue
         if dataclasses.is_dataclass(default):
             kw[name] = build_dataclass(type(default), value, f"{where}.{name}")
             continue

@@ -10,12 +10,9 @@ from typing import Any
 
 from pipeline.common.params import ConfigError, check_choice, seed_list
 
-BASELINE = "drl1"
-"""the schedule Table 1 and Figure 4 are normalised by (DRL 1 = 100)"""
-
 
 def validate(params: dict[str, Any]) -> None:
-    from pipeline.nav.metrics import FAILURE_READINGS, INTERVALS
+    from pipeline.nav.metrics import BASELINE, FAILURE_READINGS, INTERVALS
     from pipeline.nav.schedule import parse_schedule, train_config
 
     train = train_config(params.get("train"))

@@ -24,7 +24,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from pipeline.common.io import atomic_path
-from pipeline.scenes.graph import unpack_mask
+from pipeline.scenes.graph import optimal_action_mask, unpack_mask
 
 Form = Literal["current", "path"]
 """the two history forms of the study: the current frame four times, or the last four frames of an
@@ -67,12 +67,8 @@ class BCDataset:
 def _choose_predecessor(graph: np.ndarray, dist: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """``pred[t, s]``: one random state p with an optimal action leading to s (d(p) = d(s) + 1), or -1."""
     t, n = dist.shape
-    valid = graph >= 0
-    succ = np.where(valid, graph, 0)
     # edge (t, p, a): optimal, leads to s = graph[p, a]
-    d_succ = dist[:, succ]  # (T, N, 4)
-    opt = valid[None] & (dist[:, :, None] > 0) & (d_succ >= 0) & (d_succ == dist[:, :, None] - 1)
-    tt, pp, aa = np.nonzero(opt)
+    tt, pp, aa = np.nonzero(optimal_action_mask(graph, dist))
     ss = graph[pp, aa]
     key = tt.astype(np.int64) * n + ss
     order = np.lexsort((rng.random(key.size), key))  # random order within each (t, s)

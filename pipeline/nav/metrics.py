@@ -43,6 +43,9 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+BASELINE = "drl1"
+"""the schedule Table 1 and Figure 4 are normalised by (DRL 1 = 100)"""
+
 STATS = ("max", "min", "mean", "std")
 STAT_LABELS = {"max": "Maximum Steps", "min": "Minimum Steps", "mean": "Average Steps", "std": "Standard Deviation"}
 RECORD_COLUMNS = ("schedule", "seed", "scene", "target", "start", "steps", "success", "shortest")
@@ -140,7 +143,7 @@ def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, flo
     return m, m - half, m + half
 
 
-def normalised(df: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
+def normalised(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
                failures: str = "cap") -> dict:
     """The core of Table 1 and Figure 4: within-seed normalised values with intervals.
 
@@ -192,7 +195,7 @@ def normalised(df: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t",
             "per_scene": per_scene, "zero_denominators": zero}
 
 
-def table1(df: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
+def table1(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
            order: Sequence[str] | None = None, failures: str = "cap") -> pd.DataFrame:
     """The study's Table 1 with 95% intervals (``interval``, see the module docstring): one row per
     schedule, columns ``<stat>``, ``<stat>_lo``, ``<stat>_hi`` for stat in max, min, mean, std,

@@ -13,15 +13,16 @@ import pandas as pd
 
 from pipeline.common.params import ConfigError
 from pipeline.nav import report as rp
+from pipeline.nav.evaluation import REFERENCE_POLICIES
 
 
 def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
     frames = []
-    for sched in list(schedules) + list(rp.REFERENCES):
-        for seed in (seeds if sched not in rp.REFERENCES else [0]):
+    for sched in list(schedules) + list(REFERENCE_POLICIES):
+        for seed in (seeds if sched not in REFERENCE_POLICIES else [0]):
             path = eval_dir / sched / f"seed{seed}" / "episodes.csv"
             if not path.exists():
-                stage = f"evaluate_reference@{sched}" if sched in rp.REFERENCES else f"evaluate@{sched}-{seed}"
+                stage = f"evaluate_reference@{sched}" if sched in REFERENCE_POLICIES else f"evaluate@{sched}-{seed}"
                 raise ConfigError(f"{path}: missing; run `dvc repro {stage}`")
             frames.append(read_episodes(path))
     return pd.concat(frames, ignore_index=True)
@@ -54,8 +55,8 @@ def read_episodes(path: Path) -> pd.DataFrame:
 def read_summaries(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
     """One row per evaluation stage's summary.json (wall time, agent-steps, training phases)."""
     rows = []
-    for sched in list(schedules) + list(rp.REFERENCES):
-        for seed in (seeds if sched not in rp.REFERENCES else [0]):
+    for sched in list(schedules) + list(REFERENCE_POLICIES):
+        for seed in (seeds if sched not in REFERENCE_POLICIES else [0]):
             path = eval_dir / sched / f"seed{seed}" / "summary.json"
             if path.exists():
                 rows.append({"schedule": sched, "seed": seed, **json.loads(path.read_text())})

@@ -13,7 +13,7 @@ import pandas as pd
 
 from pipeline.common.params import get
 from pipeline.nav.algorithms.registry import ALGORITHMS
-from pipeline.nav.metrics import STAT_LABELS, STATS, normalised, per_target
+from pipeline.nav.metrics import BASELINE, STAT_LABELS, STATS, normalised, per_target
 
 # The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
 STUDY_TABLE1 = {
@@ -28,7 +28,6 @@ LABELS = {"drl1": "DRL 1", "il1": "IL 1", "drl2": "DRL 2", "il2": "IL 2", "drl1_
           "il1_drl1": "IL 1 + DRL 1", "dagger1": "DAgger 1 (beyond the study)", "dagger2": "DAgger 2 (beyond the study)",
           "il1_dagger1": "IL 1 + DAgger 1 (beyond the study)", "random": "random policy",
           "oracle": "shortest path (oracle)"}
-REFERENCES = ("random", "oracle")
 
 
 def label(schedule: str) -> str:
@@ -69,7 +68,7 @@ def table1_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n" + ("\n" + "\n\n".join(notes) + "\n" if notes else "")
 
 
-def figure4_data(records: pd.DataFrame, baseline: str = "drl1", *, interval: str = "t", n_boot: int = 500,
+def figure4_data(records: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n_boot: int = 500,
                  seed: int = 0, failures: str = "cap") -> pd.DataFrame:
     """Per (scene, schedule): average steps over DRL 1's in the same seed and scene (x 100), mean
     over seeds with the same 95% interval as Table 1, and the number of failed (scene, target)

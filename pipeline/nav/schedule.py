@@ -108,9 +108,9 @@ class TrainConfig:
         "checkpoint_every_updates": ">=0", "log_every_updates": ">=1"
     }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
-    frames_per_unit: int = 300_000
+    frames_per_unit: int = 21_504_000
     """environment steps in one DRL budget unit (the study: one hour of DRL)"""
-    samples_per_unit: int | None = None
+    samples_per_unit: int | None = 3_000_000
     """training samples in one IL budget unit (the study: one hour of IL); None: frames_per_unit"""
     hidden: int = 512
     """width of every hidden layer (Zhu: 512)"""

@@ -25,8 +25,9 @@ from pipeline.common.cli import cli
 from pipeline.common.io import atomic_path, write_json
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
+from pipeline.nav.evaluation import REFERENCE_POLICIES
 from pipeline.nav.figures import plot_curves_vs_time, plot_figure4, plot_generalisation, plot_novelty, plot_trajectories
-from pipeline.nav.metrics import INTERVAL_SHORT, INTERVALS, table1
+from pipeline.nav.metrics import BASELINE, INTERVAL_SHORT, INTERVALS, table1
 from pipeline.nav.records import (
     novelty_table,
     read_records,
@@ -43,9 +44,10 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     names = list(get(params, "scenes.names"))
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
-    if "drl1" not in schedules:
-        raise ConfigError("Table 1 is normalised by schedule 'drl1', which is not in schedules")
-    order = schedules + list(rp.REFERENCES)
+    if BASELINE not in schedules:
+        raise ConfigError(f"train.schedule_names: {schedules!r}; must include '{BASELINE}', the schedule Table 1 is "
+                          "normalised by")
+    order = schedules + list(REFERENCE_POLICIES)
     records = read_records(root / "evaluations", schedules, seeds)
     reading = str(get(params, "report.failures"))
     other = "successes" if reading == "cap" else "cap"
@@ -53,8 +55,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     if interval not in INTERVALS:
         raise ConfigError(f"report.interval: {interval!r}; valid: {', '.join(INTERVALS)}")
     n_boot = int(get(params, "report.bootstrap"))
-    table = table1(records, "drl1", interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
-    table_other = table1(records, "drl1", interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
+    table = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
+    table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
     fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / "evaluations", schedules, seeds)

@@ -163,7 +163,9 @@ def test_drl_beats_random_on_corridor():
 
 def test_per_frame_update_equals_tables_update():
     # Two scenes, several agents: both ways of computing the siamese layer give the same rollout,
-    # loss and weights after two updates.
+    # loss and weights after two updates. With the original's RMSProp, whose step shrinks with the
+    # gradient, equal weights mean equal gradients; torch-style RMSProp's first steps are about
+    # lr x sign(g), which turns a rounding difference in a near-zero gradient into a full step.
     from tests.nav.conftest import grid_scene
 
     results = {}
@@ -172,7 +174,7 @@ def test_per_frame_update_equals_tables_update():
                        NavScene.from_scene(corridor_scene(dim=16, seed=1), [4])])
         g = torch.Generator().manual_seed(5)
         model = SiameseActorCritic(16, ss.names, 32, generator=g)
-        a2c = A2C(model, ss, A2CConfig(num_envs_per_scene=6, first_layer=mode), EnvConfig(max_episode_steps=50), g)
+        a2c = A2C(model, ss, A2CConfig(num_envs_per_scene=6, first_layer=mode, rmsprop=RMSPropConfig()), EnvConfig(max_episode_steps=50), g)
         assert a2c.first_layer == mode
         stats = [a2c.update(1e-2) for _ in range(2)]
         results[mode] = (stats, a2c.last_rollout, {k: v.detach().clone() for k, v in model.state_dict().items()})

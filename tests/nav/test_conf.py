@@ -56,3 +56,41 @@ def test_smoke_train_config_and_override(tmp_path):
     assert tc.frames_per_unit == 2000 and tc.drl.num_envs_per_scene == 16 and tc.drl.t_max == 5
     s = parse_schedule("mine", cfg["schedules"]["mine"], frames_per_unit=tc.frames_per_unit, all_scenes=["a"])
     assert s.phases[0].frames == 10
+
+
+def _disagreements(built, default, where):
+    import dataclasses
+
+    out = []
+    for f in dataclasses.fields(built):
+        a, b = getattr(built, f.name), getattr(default, f.name)
+        if dataclasses.is_dataclass(a):
+            out += _disagreements(a, b, f"{where}.{f.name}")
+        elif a != b:
+            out.append(f"{where}.{f.name}: conf {a!r}, dataclass default {b!r}")
+    return out
+
+
+def test_the_dataclass_defaults_are_the_shipped_conf():
+    """One set of defaults: a config dataclass built with no keys (as a unit test or a benchmark
+    builds one) is the one the pipeline runs with the shipped conf. Were they to differ, tests
+    would test an algorithm the pipeline never runs."""
+    import pipeline.usv as usv
+    from pipeline.config import compose
+    from pipeline.nav.schedule import TrainConfig
+
+    params = compose()
+    wrong = _disagreements(train_config(params["train"]), TrainConfig(), "train")
+    for name in ("reward", "expert", "demo_gap", "trpo", "bc", "gail"):
+        built = getattr(usv, f"{name}_config")(params["usv"])
+        wrong += _disagreements(built, type(built)(), f"usv.{name}")
+    env = usv.env_config(params["usv"], "positional")
+    wrong += _disagreements(env, type(env)(obs_kind="positional"), "usv.env")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_a_null_samples_per_unit_means_frames_per_unit():
+    tc = train_config({"samples_per_unit": None, "frames_per_unit": 1000})
+    s = parse_schedule("x", {"phases": [{"algorithm": "bc", "budget": {"units": 2}}]}, frames_per_unit=tc.frames_per_unit,
+                       samples_per_unit=tc.samples_per_unit, all_scenes=["a"])
+    assert tc.samples_per_unit is None and s.phases[0].frames == 2000

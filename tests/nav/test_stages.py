@@ -35,7 +35,7 @@ def _build(root):
 
 def _params(**schedules):
     return {"scenes": {"names": ["g", "c"]},
-            "train": {"seeds": [0], "frames_per_unit": 200, "hidden": 16, "progress": False, "log_every_updates": 1,
+            "train": {"seeds": [0], "frames_per_unit": 200, "samples_per_unit": 200, "hidden": 16, "progress": False, "log_every_updates": 1,
                       "env": {"max_episode_steps": 30}, "drl": {"num_envs_per_scene": 4}, "bc": {"batch_size": 32}},
             "schedules": schedules}
 

@@ -1,5 +1,7 @@
 """Schedules: bad input fails early; determinism; IL -> DRL carries the weights; resume == uninterrupted."""
 
+import dataclasses
+
 import pytest
 import torch
 
@@ -75,9 +77,11 @@ def test_units_convert_and_unknown_train_key():
 def test_same_seed_same_weights_other_seed_differs():
     ss, data = tiny_setup()
     s = sched([{"algorithm": "bc", "budget": {"frames": 100}}, {"algorithm": "drl", "budget": {"frames": 200}}])
-    a = run_schedule(s, ss, data, tiny_cfg(), seed=3)
-    b = run_schedule(s, ss, data, tiny_cfg(), seed=3)
-    c = run_schedule(s, ss, data, tiny_cfg(), seed=4)
+    cfg = tiny_cfg()
+    cfg = dataclasses.replace(cfg, drl=dataclasses.replace(cfg.drl, anneal_lr=True))  # the original's schedule
+    a = run_schedule(s, ss, data, cfg, seed=3)
+    b = run_schedule(s, ss, data, cfg, seed=3)
+    c = run_schedule(s, ss, data, cfg, seed=4)
     assert same(weights(a.model), weights(b.model)) and not same(weights(a.model), weights(c.model))
     bc_frames, drl_frames = (p["frames"] for p in a.phases)
     assert 100 <= bc_frames < 116 and drl_frames == 200  # BC: batches of <= 16 samples; DRL: 5 x (8 agents x 5)
@@ -228,7 +232,10 @@ def test_resume_after_a_real_sigkill(tmp_path, delay_s, uninterrupted_kill_sched
     full = uninterrupted_kill_schedule
     assert resumed.resumed
     assert same(weights(resumed.model), weights(full.model))
-    assert [p["frames"] for p in resumed.phases] == [p["frames"] for p in full.phases]
+    # the phase records, which the stage writes to phases.json, are those of the run never killed
+    # but for the clock and the flag that says it resumed
+    clockless = [[{k: v for k, v in p.items() if k not in ("wall_seconds", "resumed")} for p in r.phases] for r in (resumed, full)]
+    assert clockless[0] == clockless[1]
 
 
 def test_equal_weights_give_equal_model_bytes(tmp_path):

@@ -21,7 +21,9 @@ worker's update. Like the original, an episode cut at the step cap counts as ter
 bootstrap; ``bootstrap_truncation`` bootstraps it from the value of the state it was cut in),
 and an agent whose episode ends inside a rollout continues with a new episode.
 
-The original's choices are flags (:class:`A2CConfig`) with its values as defaults.
+The original's choices are flags (:class:`A2CConfig`). Its defaults are the pipeline's, those
+conf/train/default.yaml ships (a test holds the two equal); each field's note names the original's
+value where it differs, and conf/train/zhu.yaml sets them all.
 """
 
 from __future__ import annotations
@@ -74,7 +76,7 @@ class A2CConfig:
         "value_coef": ">=0", "lr": ">0", "grad_clip_norm": ">=0", "adam_eps": ">0"
     }
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
-    num_envs_per_scene: int = 200
+    num_envs_per_scene: int = 512
     """agents per scene stepping together (the least per scene when ``envs_per_state`` is set)"""
     envs_per_state: float = 0.0
     """if > 0, a scene of N states gets max(num_envs_per_scene, ceil(envs_per_state x N)) agents, so
@@ -85,12 +87,12 @@ class A2CConfig:
     """discount (original 0.99)"""
     entropy_beta: float = 0.01
     """entropy bonus (original 0.01)"""
-    value_coef: float = 0.5
-    """weight of the squared value error"""
-    lr: float = 7e-4
-    """initial learning rate (original 7e-4)"""
-    anneal_lr: bool = True
-    """anneal lr linearly to 0 over the phase's budget (original)"""
+    value_coef: float = 0.25
+    """weight of the squared value error (original 0.5 * tf.nn.l2_loss(R - V), i.e. 0.25)"""
+    lr: float = 1e-3
+    """initial learning rate (original 7e-4, annealed)"""
+    anneal_lr: bool = False
+    """anneal lr linearly to 0 over the phase's budget (original: True)"""
     clip_reward: bool = True
     """clip training rewards to [-1, 1] (original); logged returns are never clipped"""
     bootstrap_truncation: bool = False
@@ -114,7 +116,9 @@ class A2CConfig:
     loss), 'frames' (per distinct (state, slot) of the rollout: a no-grad rollout, then one forward
     and backward over its frames), or 'auto': 'frames' when an update has fewer frames than the
     scenes have states, where the tables compute rows no frame uses"""
-    rmsprop: RMSPropConfig = RMSPropConfig()
+    rmsprop: RMSPropConfig = RMSPropConfig(epsilon=1e-5, eps_inside_sqrt=False, init_square_avg=0.0)
+    """torch-style RMSProp, whose step does not shrink with the gradient's scale (the original's,
+    :class:`RMSPropConfig`'s defaults, does)"""
 
 
 class ZhuRMSProp(torch.optim.Optimizer):
