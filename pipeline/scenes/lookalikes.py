@@ -1,0 +1,98 @@
+"""States that look alike: two states whose feature vectors point the same way (cosine at or above
+a threshold) are one picture to the network, so an image-goal policy cannot tell them apart as
+targets, and a history of such views cannot tell it where it is.
+
+A target with a look-alike elsewhere in its scene is one no policy of this kind can be expected
+to find reliably: it stops at whichever of the two it reaches first. The coverage and
+generalisation studies need to know which evaluation targets are such, and how often a random
+draw of evaluation targets contains one.
+
+    python -m pipeline.scenes.lookalikes data/scenes/*.h5 [--threshold 0.999]
+
+prints, per scene dump, the states with a look-alike, the evaluation targets of its split
+(``data/splits/<scene>.json``, when there is one) that have one, and the chance that a draw of as
+many targets from the states outside the split's evaluation targets holds one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from math import comb
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Lookalikes:
+    """For each state, its most similar other state and their cosine (``twin`` -1 and ``cosine``
+    NaN for a scene of one state)."""
+
+    twin: np.ndarray    # (N,) int: argmax over the other states of the cosine
+    cosine: np.ndarray  # (N,) float: that cosine
+    threshold: float
+
+    @property
+    def has_twin(self) -> np.ndarray:
+        """(N,) bool: the states with a look-alike (cosine >= threshold)."""
+        return self.cosine >= self.threshold
+
+    def draw_risk(self, k: int, pool: np.ndarray | None = None) -> float:
+        """The probability that ``k`` targets drawn uniformly without replacement from ``pool``
+        (default: every state) include at least one state with a look-alike."""
+        pool = np.arange(self.twin.size) if pool is None else np.asarray(pool)
+        n, bad = pool.size, int(self.has_twin[pool].sum())
+        if k > n:
+            raise ValueError(f"cannot draw {k} targets from {n} states")
+        return 1.0 - comb(n - bad, k) / comb(n, k)
+
+
+def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
+    """The look-alikes of ``features`` (N, D), one row per state (a zero row is like nothing)."""
+    f = np.asarray(features, dtype=np.float64)
+    if f.ndim != 2:
+        raise ValueError(f"features: shape {f.shape}; expected (states, dimensions)")
+    norm = np.linalg.norm(f, axis=1, keepdims=True)
+    unit = np.divide(f, norm, out=np.zeros_like(f), where=norm > 0)
+    cos = unit @ unit.T
+    np.fill_diagonal(cos, -np.inf)
+    if f.shape[0] < 2:
+        return Lookalikes(np.full(f.shape[0], -1), np.full(f.shape[0], np.nan), threshold)
+    twin = cos.argmax(axis=1)
+    return Lookalikes(twin, cos[np.arange(f.shape[0]), twin], threshold)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pipeline.scenes.contract import read_scene
+    from pipeline.scenes.graph import distances_to
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dumps", nargs="+", type=Path)
+    ap.add_argument("--threshold", type=float, default=0.999, help="cosine at or above which two states look alike")
+    ap.add_argument("--splits", type=Path, default=Path("data/splits"))
+    args = ap.parse_args(argv)
+    print(f"| scene | states | with a look-alike (cosine >= {args.threshold}) | evaluation targets with one | "
+          "chance a draw of as many holds one |")
+    print("|---|---|---|---|---|")
+    for path in args.dumps:
+        scene = read_scene(path, load_observation=False, check_distances=False)
+        la = lookalikes(scene.features(), args.threshold)
+        n, bad = la.twin.size, int(la.has_twin.sum())
+        split = args.splits / f"{path.stem}.json"
+        evals, risk = "(no split)", ""
+        if split.exists():
+            targets = [int(t) for t in json.loads(split.read_text())["eval_targets"]]
+            pool = np.setdiff1d(np.arange(n), targets)
+            with_twin = [t for t in targets if la.has_twin[t]]
+            steps = distances_to(scene.graph, la.twin[with_twin]) if with_twin else []  # [k, s]: s -> twin k
+            evals = ", ".join(f"{t} (like {la.twin[t]}, {int(steps[k][t])} steps away)"
+                              for k, t in enumerate(with_twin)) or "none"
+            risk = f"{la.draw_risk(len(targets), pool):.0%}"
+        print(f"| {path.stem} | {n} | {bad} ({bad / n:.1%}) | {evals} | {risk} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,40 @@
+"""Look-alike states: hand-made features with known twins; the draw risk against a count."""
+
+from itertools import combinations
+
+import numpy as np
+import pytest
+
+from pipeline.scenes.lookalikes import lookalikes
+
+
+def _features():
+    rng = np.random.default_rng(0)
+    f = rng.normal(size=(6, 8))
+    f[4] = 3.0 * f[1]          # the same direction, another brightness: one picture to a cosine
+    f[5] = f[2] + 1e-3 * rng.normal(size=8)
+    return f
+
+
+def test_twins_are_found_and_others_are_not():
+    la = lookalikes(_features(), threshold=0.999)
+    assert la.twin[1] == 4 and la.twin[4] == 1 and la.twin[2] == 5 and la.twin[5] == 2
+    assert la.has_twin.tolist() == [False, True, True, False, True, True]
+    assert la.cosine[1] == pytest.approx(1.0) and la.cosine[0] < 0.999
+
+
+def test_a_zero_row_is_like_nothing_and_one_state_has_no_twin():
+    f = _features()
+    f[0] = 0.0
+    assert not lookalikes(f).has_twin[0]
+    one = lookalikes(np.ones((1, 3)))
+    assert one.twin.tolist() == [-1] and not one.has_twin.any()
+
+
+def test_draw_risk_counts_the_draws_that_hold_a_twin():
+    la = lookalikes(_features(), threshold=0.999)
+    draws = list(combinations(range(6), 2))
+    assert la.draw_risk(2) == pytest.approx(sum(la.has_twin[list(d)].any() for d in draws) / len(draws))
+    assert la.draw_risk(1, pool=np.array([0, 3])) == 0.0
+    with pytest.raises(ValueError, match="cannot draw 3"):
+        la.draw_risk(3, pool=np.array([0, 3]))
