@@ -43,7 +43,7 @@ pull: setup
 	$(VENV)/bin/dvc pull
 
 test: setup browser-deps
-	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q
+	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q --durations=15
 
 bench: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) benchmarks/run_all.py

@@ -11,6 +11,7 @@ stages:
       - pipeline/common/cli.py
       - pipeline/common/errors.py
       - pipeline/common/io.py
+      - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/progress.py
       - pipeline/common/seeding.py
@@ -62,6 +63,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/progress.py
         - pipeline/common/seeding.py
@@ -89,6 +91,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/seeding.py
         - pipeline/nav/splits.py
@@ -110,6 +113,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/experts.py
@@ -132,6 +136,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/progress.py
         - pipeline/scenes/contract.py
@@ -152,6 +157,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/seeding.py
         - pipeline/nav/datasets.py
@@ -177,6 +183,7 @@ stages:
       - pipeline/common/cli.py
       - pipeline/common/errors.py
       - pipeline/common/io.py
+      - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/progress.py
       - pipeline/nav/algorithms/a2c.py
@@ -241,6 +248,7 @@ stages:
       - pipeline/common/cli.py
       - pipeline/common/errors.py
       - pipeline/common/io.py
+      - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/progress.py
       - pipeline/common/seeding.py
@@ -268,6 +276,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/progress.py
         - pipeline/common/seeding.py
@@ -294,6 +303,7 @@ stages:
         - pipeline/common/cli.py
         - pipeline/common/errors.py
         - pipeline/common/io.py
+        - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/seeding.py
         - pipeline/nav/evaluation.py
@@ -321,6 +331,7 @@ stages:
       - pipeline/common/cli.py
       - pipeline/common/errors.py
       - pipeline/common/io.py
+      - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/seeding.py
       - pipeline/nav/algorithms/a2c.py

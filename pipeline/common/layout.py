@@ -1,10 +1,61 @@
-"""Where the stages read and write, for the paths more than one stage (or the report) names.
-dvc.yaml spells the same paths; ``tests/foundation/test_dvc_deps.py`` checks that they agree."""
+"""Where the stages read and write: each stage's code finds its files here, dvc.yaml spells the
+same paths for DVC, and ``tests/foundation/test_dvc_deps.py`` checks that the two agree."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+# -- the navigation study ----------------------------------------------------------------------
+PARAMS_CHECKED = Path("data/params_checked")  # check_params -> every stage
+SCENES = Path("data/scenes")                  # scenes@<scene>: <scene>.h5
+SPLITS = Path("data/splits")                  # splits@<scene>: <scene>.json
+EXPERTS = Path("data/experts")                # experts@<scene>: <scene>.h5 and its report <scene>.json
+DATASETS = Path("data/datasets")              # datasets@<scene>: <scene>.npz and its summary <scene>.json
+MODELS = Path("models")                       # train@<schedule>-<seed>: <schedule>/seed<seed>/
+EVALUATIONS = Path("evaluations")             # evaluate@..., evaluate_reference@...: <schedule>/seed<seed>/
+GENERALISATION = EVALUATIONS / "generalisation"  # generalise@<seed>: seed<seed>/
+SCENE_LOOKS = Path("reports/scenes")          # scene_look@<scene>: <scene>/
+NAV_REPORTS = Path("reports")                 # report
+
+
+def scene_file(name: str, root: str | Path = ".") -> Path:
+    return Path(root) / SCENES / f"{name}.h5"
+
+
+def split_file(name: str, root: str | Path = ".") -> Path:
+    return Path(root) / SPLITS / f"{name}.json"
+
+
+def expert_file(name: str, root: str | Path = ".", suffix: str = ".h5") -> Path:
+    """The expert table (``.h5``) or its validation report (``suffix=".json"``)."""
+    return Path(root) / EXPERTS / f"{name}{suffix}"
+
+
+def dataset_file(name: str, root: str | Path = ".", suffix: str = ".npz") -> Path:
+    """The BC dataset (``.npz``) or its summary (``suffix=".json"``)."""
+    return Path(root) / DATASETS / f"{name}{suffix}"
+
+
+def model_dir(schedule: str, seed: int, root: str | Path = ".") -> Path:
+    """One trained model's folder: model.pt, phases.json, quality.json, curves.png, dvclive/."""
+    return Path(root) / MODELS / schedule / f"seed{seed}"
+
+
+def resume_file(schedule: str, seed: int, root: str | Path = ".") -> Path:
+    """A training run's resume checkpoint (outside every DVC output, so a rerun keeps it)."""
+    return Path(root) / MODELS / ".resume" / schedule / f"seed{seed}.pt"
+
+
+def evaluation_dir(schedule: str, seed: int, root: str | Path = ".") -> Path:
+    """One evaluation's folder: episodes.csv, summary.json."""
+    return Path(root) / EVALUATIONS / schedule / f"seed{seed}"
+
+
+def generalisation_dir(seed: int, root: str | Path = ".") -> Path:
+    return Path(root) / GENERALISATION / f"seed{seed}"
+
+
+# -- the USV study ------------------------------------------------------------------------------
 USV_DEMOS = Path("data/usv/demos")            # usv_demos -> usv_train, usv_ablation
 USV_MODELS = Path("models/usv")               # usv_train -> usv_evaluate
 USV_EVALUATION = Path("data/usv/evaluation.json")  # usv_evaluate -> usv_report

@@ -24,7 +24,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.model import HISTORY, SiameseActorCritic
+from pipeline.nav.model import HISTORY, SiameseActorCritic, sample_actions
 from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene, read_scene
 
@@ -56,13 +56,6 @@ def check_compatible(model: SiameseActorCritic, scene_name: str, feature_dim: in
             f"({len(model.scene_names)} heads)"
         )
     return model.scene_names.index(want)
-
-
-def _sample(probs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """One action per row of ``probs`` by inverse CDF (one uniform draw per row)."""
-    u = torch.rand(probs.shape[0], 1, generator=generator)
-    cdf = probs.cumsum(dim=1)
-    return (cdf < u * cdf[:, -1:]).sum(dim=1).clamp_max(probs.shape[1] - 1)
 
 
 @torch.no_grad()
@@ -155,7 +148,7 @@ def run_episodes(
             probs = policy(hist[first], tgt[first])[inv]
         else:
             probs = policy(hist, tgt)
-        action = _sample(probs, generator)
+        action = sample_actions(probs, generator, normalise=True)
         cur = state[active]
         nxt = succ[cur, action]
         code = torch.where(nxt == cur, 0, action + 1)
@@ -216,7 +209,7 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
         state, hist, steps = int(s), [int(s)] * HISTORY, 0
         while state != t and steps < max_steps:
             logits, _ = model.reference(feats, torch.tensor([hist]), torch.tensor([int(t)]), torch.tensor([head]))
-            a = int(_sample(torch.softmax(logits, -1), generator))
+            a = int(sample_actions(torch.softmax(logits, -1), generator, normalise=True))
             nxt = int(graph[state, a])
             state = state if nxt < 0 else nxt
             hist = hist[1:] + [state]

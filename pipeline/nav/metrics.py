@@ -77,11 +77,14 @@ def per_target(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
 def scene_stats(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
     """Max / min / mean / std over targets of the per-target average steps, per
     (schedule, seed, scene), targets without a value (no success, ``failures="successes"``) left
-    out. The standard deviation is the population one (ddof = 0)."""
-    pt = per_target(df, failures)
-    g = pt.groupby(["schedule", "seed", "scene"], sort=True)["avg_steps"]
-    return g.agg(max="max", min="min", mean="mean",
-                 std=lambda x: float(np.std(x.dropna(), ddof=0)) if x.notna().any() else float("nan")).reset_index()
+    out; the standard deviation is the population one (ddof = 0). The values Table 1 divides (it
+    computes them with the same two functions, :func:`_target_grid` and :func:`_over_targets`)."""
+    scheds, seeds, scenes, grid = _target_grid(df, failures)
+    stats = _over_targets(grid)
+    rows = [{"schedule": s, "seed": k, "scene": c, **dict(zip(STATS, map(float, stats[i, j, m])))}
+            for i, s in enumerate(scheds) for j, k in enumerate(seeds) for m, c in enumerate(scenes)
+            if np.isfinite(grid[i, j, m]).any()]
+    return pd.DataFrame(rows, columns=["schedule", "seed", "scene", *STATS])
 
 
 INTERVALS = {

@@ -28,7 +28,7 @@ import torch
 
 from pipeline.common.io import UnsafeFile, first_line, load_torch, save_torch
 from pipeline.nav.algorithms.a2c import linear_lr
-from pipeline.nav.algorithms.registry import ALGORITHMS, Trainer
+from pipeline.nav.algorithms.registry import ALGORITHMS, LOGGED, Trainer, check_update
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
@@ -157,7 +157,7 @@ def write_checkpoint(path: Path, state: dict[str, Any]) -> None:
 
 def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
     rec: dict[str, Any] = {}
-    for k in ("loss", "policy_loss", "value_loss", "entropy", "accuracy", "lr", "grad_norm"):
+    for k in LOGGED:
         vals = [b[k] for b in buf if k in b]
         if vals:
             rec[k] = float(np.mean(vals))
@@ -279,6 +279,8 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
             else:
                 lr = lr0
             stats = trainer.update(lr)
+            if updates == 0:
+                check_update(phase.algorithm, stats)
             frames += stats["frames"]
             global_frames += stats["frames"]
             updates += 1

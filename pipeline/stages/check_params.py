@@ -19,6 +19,7 @@ from pathlib import Path
 
 from pipeline.common.cli import cli
 from pipeline.common.io import write_text
+from pipeline.common.layout import PARAMS_CHECKED
 from pipeline.common.params import load_params
 from pipeline.config import check_params
 
@@ -29,7 +30,7 @@ STAMP = "params.yaml passed pipeline.config.check_params\n"
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--params", default="params.yaml")
-    parser.add_argument("--out", type=Path, default=Path("data/params_checked"))
+    parser.add_argument("--out", type=Path, default=PARAMS_CHECKED)
     args = parser.parse_args(argv)
     check_params(load_params(args.params))
     write_text(args.out, STAMP)

@@ -20,6 +20,7 @@ import numpy as np
 
 from pipeline.common.cli import cli, scene_stage_args
 from pipeline.common.io import write_json
+from pipeline.common.layout import dataset_file, expert_file, scene_file, split_file
 from pipeline.common.params import get
 from pipeline.common.seeding import derive_seed
 from pipeline.nav.datasets import FORMS, BCDataset, build_bc_dataset, write_bc_dataset
@@ -51,9 +52,9 @@ def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed:
 @cli
 def main(argv: list[str] | None = None) -> int:
     args, params = scene_stage_args(__doc__, argv)
-    ds = run(args.scene, Path("data/scenes") / f"{args.scene}.h5", Path("data/experts") / f"{args.scene}.h5", Path("data/splits") / f"{args.scene}.json",
-             int(get(params, "train.datasets_seed")), Path("data/datasets") / f"{args.scene}.npz",
-             Path("data/datasets") / f"{args.scene}.json")
+    n = args.scene
+    ds = run(n, scene_file(n), expert_file(n), split_file(n), int(get(params, "train.datasets_seed")), dataset_file(n),
+             dataset_file(n, suffix=".json"))
     print(f"datasets {args.scene}: {len(ds)} samples ({', '.join(FORMS)})")
     return 0
 

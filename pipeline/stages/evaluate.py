@@ -23,6 +23,7 @@ import torch
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
+from pipeline.common.layout import SCENES, SPLITS, evaluation_dir, model_dir
 from pipeline.common.params import get, load_params
 from pipeline.common.seeding import derive_seed
 from pipeline.nav.evaluation import (
@@ -98,14 +99,14 @@ def main(argv: list[str] | None = None) -> int:
     names = list(get(params, "scenes.names"))
     cfg = get(params, "evaluation")
     t0 = time.perf_counter()
-    scenes = load_scenes(names, Path("data/scenes"), Path("data/splits"))
-    model_path = Path("models") / args.schedule / f"seed{args.seed}" / "model.pt"
+    scenes = load_scenes(names, SCENES, SPLITS)
+    model_path = model_dir(args.schedule, args.seed) / "model.pt"
     records = run(args.schedule, args.seed, scenes, model_path=model_path, max_steps=int(cfg["max_steps"]),
                   eval_seed=int(cfg["seed"]), progress=True)
     wall = time.perf_counter() - t0
     extra = {"schedule": args.schedule, "seed": args.seed, "wall_seconds": round(wall, 2),
              "agent_steps": int(records.steps.sum())}
-    write_records(Path("evaluations") / args.schedule / f"seed{args.seed}", records, extra)
+    write_records(evaluation_dir(args.schedule, args.seed), records, extra)
     print(f"evaluate {args.schedule} seed {args.seed}: success {records.success.mean():.1%}, "
           f"avg steps {records.steps.mean():.1f}, {records.steps.sum() / wall:,.0f} agent-steps/s")
     return 0

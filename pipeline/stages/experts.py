@@ -16,6 +16,7 @@ import numpy as np
 
 from pipeline.common.cli import cli, scene_stage_args
 from pipeline.common.io import write_json
+from pipeline.common.layout import expert_file, scene_file, split_file
 from pipeline.common.params import get
 from pipeline.scenes.contract import read_scene
 from pipeline.scenes.experts import compute_experts, summarise, write_table
@@ -42,9 +43,9 @@ def run(scene_path: Path, split_path: Path, all_pairs_max_states: int, out: Path
 @cli
 def main(argv: list[str] | None = None) -> int:
     args, params = scene_stage_args(__doc__, argv)
-    s = run(Path("data/scenes") / f"{args.scene}.h5", Path("data/splits") / f"{args.scene}.json",
-            int(get(params, "experts.all_pairs_max_states")),
-            Path("data/experts") / f"{args.scene}.h5", Path("data/experts") / f"{args.scene}.json")
+    n = args.scene
+    s = run(scene_file(n), split_file(n), int(get(params, "experts.all_pairs_max_states")), expert_file(n),
+            expert_file(n, suffix=".json"))
     print(f"experts {args.scene}: {s['num_targets']} targets x {s['num_states']} states ({s['mode']}), "
           f"max distance {s['max_distance']}, {s['seconds']:.2f} s")
     return 0

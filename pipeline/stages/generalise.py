@@ -16,6 +16,7 @@ from pathlib import Path
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
+from pipeline.common.layout import SCENES, SPLITS, generalisation_dir, model_dir
 from pipeline.common.params import get, load_params
 from pipeline.nav.evaluation import check_compatible, load_scenes
 from pipeline.nav.generalisation import generalisation_records, traces
@@ -56,11 +57,11 @@ def main(argv: list[str] | None = None) -> int:
     set_threads()
     params = load_params(args.params)
     cfg = get(params, "generalisation")
-    scenes = load_scenes(list(get(params, "scenes.names")), Path("data/scenes"), Path("data/splits"))
-    model_path = Path("models") / str(cfg["schedule"]) / f"seed{args.seed}" / "model.pt"
+    scenes = load_scenes(list(get(params, "scenes.names")), SCENES, SPLITS)
+    model_path = model_dir(str(cfg["schedule"]), args.seed) / "model.pt"
     env = get(params, "train.env")
     rewards = (float(env["goal_reward"]), float(env["step_reward"]))
-    r = run(model_path, scenes, cfg, Path("evaluations/generalisation") / f"seed{args.seed}", rewards)
+    r = run(model_path, scenes, cfg, generalisation_dir(args.seed), rewards)
     print(f"generalisation seed {args.seed}: {r['episodes']} episodes in {r['wall']:.1f} s")
     return 0
 

@@ -23,6 +23,7 @@ import pandas as pd
 
 from pipeline.common.cli import cli
 from pipeline.common.io import atomic_path, write_json
+from pipeline.common.layout import EVALUATIONS, GENERALISATION, MODELS, NAV_REPORTS, SCENES, generalisation_dir
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
@@ -48,7 +49,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         raise ConfigError(f"train.schedule_names: {schedules!r}; must include '{BASELINE}', the schedule Table 1 is "
                           "normalised by")
     order = schedules + list(REFERENCE_POLICIES)
-    records = read_records(root / "evaluations", schedules, seeds)
+    records = read_records(root / EVALUATIONS, schedules, seeds)
     reading = str(get(params, "report.failures"))
     other = "successes" if reading == "cap" else "cap"
     interval = str(get(params, "report.interval"))
@@ -59,22 +60,22 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
     fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
-    summaries = read_summaries(root / "evaluations", schedules, seeds)
-    training = read_training(root / "models", schedules, seeds)
+    summaries = read_summaries(root / EVALUATIONS, schedules, seeds)
+    training = read_training(root / MODELS, schedules, seeds)
     phases = training_phases(training)
     curves = rp.curves_data(training)
-    facts = scene_facts(root / "data/scenes", names)
+    facts = scene_facts(root / SCENES, names)
     nov = rp.novelty_data(records[records.schedule.isin(schedules)], novelty_table(root / "data", names))
     gen_frames = []
     traces: list[dict] = []
     for seed in seeds:
-        gdir = root / "evaluations/generalisation" / f"seed{seed}"
+        gdir = generalisation_dir(seed, root)
         if (gdir / "episodes.csv").exists():
             gen_frames.append(pd.read_csv(gdir / "episodes.csv").assign(seed=seed))
             if seed == seeds[0]:
                 traces = json.loads((gdir / "traces.json").read_text())
     if not gen_frames:
-        raise FileNotFoundError("evaluations/generalisation/seed*/episodes.csv: missing; run `dvc repro generalise`")
+        raise FileNotFoundError(f"{GENERALISATION}/seed*/episodes.csv: missing; run `dvc repro generalise`")
     gen = pd.concat(gen_frames, ignore_index=True)
 
     staging = out / ".report.tmp"
@@ -109,7 +110,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
             (tmp / "generalisation.md").write_text("# Generalisation of the DRL model\n\n" + gen_md)
             plot_generalisation(gen, tmp / "generalisation.png")
             if traces:
-                plot_trajectories(traces, root / "data/scenes", tmp / "trajectories.png")
+                plot_trajectories(traces, root / SCENES, tmp / "trajectories.png")
         metrics = {
             "table1_average_steps": {s: round(float(table.loc[s, "mean"]), 2) for s in table.index
                                      if np.isfinite(table.loc[s, "mean"])},
@@ -135,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--params", default="params.yaml")
     args = parser.parse_args(argv)
     params = load_params(args.params)
-    r = run(params, Path("."), Path("reports"))
+    r = run(params, Path("."), NAV_REPORTS)
     for c in r["claims"]:
         print(f"{c['verdict']:>16}: {c['claim']} ({c['ours']})")
     return 0

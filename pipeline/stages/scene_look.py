@@ -10,6 +10,7 @@ from pathlib import Path
 
 from pipeline.common.cli import cli
 from pipeline.common.io import atomic_path
+from pipeline.common.layout import SCENE_LOOKS, scene_file
 from pipeline.scenes.contract import read_scene
 
 
@@ -27,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scene", required=True)
     args = parser.parse_args(argv)
-    files = run(Path("data/scenes") / f"{args.scene}.h5", Path("reports/scenes") / args.scene)
+    files = run(scene_file(args.scene), SCENE_LOOKS / args.scene)
     print(f"scene look {args.scene}: {', '.join(p.name for p in files)}")
     return 0
 

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from pipeline.common.cli import cli, scene_stage_args, set_threads
+from pipeline.common.layout import SCENES
 from pipeline.common.params import get
 from pipeline.scenes.contract import write_scene
 from pipeline.scenes.sources.registry import build_scene
@@ -34,7 +35,7 @@ def run(name: str, scenes_cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    args, params = scene_stage_args(__doc__, argv, out_dir={"type": Path, "default": Path("data/scenes")})
+    args, params = scene_stage_args(__doc__, argv, out_dir={"type": Path, "default": SCENES})
     set_threads()
     summary = run(args.scene, get(params, "scenes"), get(params, "encoder"), args.out_dir / f"{args.scene}.h5",
                   progress=True)

@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 from pipeline.common.cli import cli, scene_stage_args
 from pipeline.common.io import write_json
+from pipeline.common.layout import scene_file, split_file
 from pipeline.common.params import get
 from pipeline.common.seeding import derive_seed
 from pipeline.nav.splits import Split, make_split
@@ -33,8 +34,7 @@ def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
 @cli
 def main(argv: list[str] | None = None) -> int:
     args, params = scene_stage_args(__doc__, argv)
-    split = run(Path("data/scenes") / f"{args.scene}.h5", get(params, "splits"),
-                Path("data/splits") / f"{args.scene}.json")
+    split = run(scene_file(args.scene), get(params, "splits"), split_file(args.scene))
     print(f"split {args.scene}: {len(split.train_targets)} training targets, eval targets {split.eval_targets}")
     return 0
 

@@ -26,6 +26,17 @@ import numpy as np
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
+from pipeline.common.layout import (
+    EXPERTS,
+    SCENES,
+    SPLITS,
+    dataset_file,
+    expert_file,
+    model_dir,
+    resume_file,
+    scene_file,
+    split_file,
+)
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav.curves import plot_curves
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
@@ -160,24 +171,24 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
     schedules = get(params, "schedules")
     if schedule_name not in schedules:
         raise ConfigError(f"unknown schedule '{schedule_name}'; valid: {', '.join(sorted(schedules))}")
-    built = [n for n in names if (root / "data/scenes" / f"{n}.h5").exists()]
+    built = [n for n in names if scene_file(n, root).exists()]
     schedule = parse_schedule(schedule_name, schedules[schedule_name], frames_per_unit=cfg.frames_per_unit,
                               samples_per_unit=cfg.samples_per_unit,
                               all_scenes=names, built_scenes=built)
     for n in schedule.scenes:
-        need = [root / f"data/splits/{n}.json", root / f"data/experts/{n}.h5", root / f"data/datasets/{n}.npz"]
+        need = [split_file(n, root), expert_file(n, root), dataset_file(n, root)]
         for path in need:
             if not path.exists():
                 raise ConfigError(f"{path}: not found; run `dvc repro` for the stages before train")
-    scenes = load_scene_set(schedule.scenes, root / "data/scenes", root / "data/splits", root / "data/experts")
-    bc_data = [read_bc_dataset(root / f"data/datasets/{n}.npz") for n in schedule.scenes]
-    monitor = build_monitor(scenes, bc_data, cfg, root / "data/splits", root / "data/experts") \
+    scenes = load_scene_set(schedule.scenes, root / SCENES, root / SPLITS, root / EXPERTS)
+    bc_data = [read_bc_dataset(dataset_file(n, root)) for n in schedule.scenes]
+    monitor = build_monitor(scenes, bc_data, cfg, root / SPLITS, root / EXPERTS) \
         if cfg.monitor.points else None
-    resume = root / "models/.resume" / schedule_name / f"seed{seed}.pt"
-    live = LiveLog(root / "models" / schedule_name / f"seed{seed}" / "dvclive")
+    resume = resume_file(schedule_name, seed, root)
+    live = LiveLog(model_dir(schedule_name, seed, root) / "dvclive")
     result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor,
                           on_record=live.record, on_quality=live.quality)
-    write_outputs(root / "models" / schedule_name / f"seed{seed}", result, schedule, cfg, seed, monitor)
+    write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor)
     resume.unlink(missing_ok=True)
     return result
 

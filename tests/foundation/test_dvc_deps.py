@@ -92,3 +92,22 @@ def test_no_stage_depends_on_code_it_does_not_import():
             extra[name] = unused
     assert not extra, "stages whose deps list code they do not import: " + "; ".join(
         f"{k}: {', '.join(v)}" for k, v in extra.items())
+
+
+def test_the_layout_module_names_the_paths_dvc_yaml_names():
+    """pipeline/common/layout.py is where the stages' code finds its files; dvc.yaml spells the
+    same paths for DVC. Each constant and each path function (given dvc.yaml's template
+    variables) must appear in dvc.yaml, or a stage would write where DVC does not look."""
+    from pathlib import Path
+
+    from pipeline.common import layout as L
+
+    text = (Path(__file__).resolve().parents[2] / "dvc.yaml").read_text()
+    paths = [v for k, v in vars(L).items() if k.isupper() and isinstance(v, Path)]
+    paths += [L.scene_file("${item}"), L.split_file("${item}"), L.expert_file("${item}"), L.dataset_file("${item}"),
+              L.expert_file("${item}", suffix=".json"), L.dataset_file("${item}", suffix=".json"),
+              L.model_dir("${item.schedule}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
+              L.evaluation_dir("${item}", 0), L.generalisation_dir("${item}"),
+              L.usv_model_dir(L.USV_MODELS, "${item.setup}", "${item.method}", "${item.seed}")]
+    missing = [str(p) for p in paths if str(p) not in text]
+    assert not missing, missing

@@ -71,7 +71,7 @@ def test_the_evaluator_steps_as_the_training_environment_does(setup):
     state when blocked), an episode ends on reaching the target. Driving the training environment
     (NavEnv) with the evaluator's policy and draws gives the evaluator's episodes, step for step."""
     from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
-    from pipeline.nav.evaluation import _sample
+    from pipeline.nav.model import sample_actions
 
     scene, feats, model = setup
     rng = np.random.default_rng(11)
@@ -97,7 +97,7 @@ def test_the_evaluator_steps_as_the_training_environment_does(setup):
         gen, steps, state = torch.Generator().manual_seed(5), 0, s
         while steps < 200:
             logits, _ = model.reference(ft, env.history, env.target, torch.tensor([1]))
-            a = _sample(torch.softmax(logits, -1), gen)
+            a = sample_actions(torch.softmax(logits, -1), gen, normalise=True)
             before = env.state.clone()
             _, done, info = env.step(a)
             steps += 1

@@ -29,11 +29,14 @@ def test_a_lock_dvc_reads_is_left_as_it_is(tmp_path):
 def test_a_lock_cut_anywhere_keeps_every_whole_stage_before_the_cut(tmp_path, k):
     full = LOCK.read_text()
     original = _stages(full)
-    cut = random.Random(17 + k).randrange(len(full) // 20, len(full))  # DVC's `open(..., "w+")` then a partial write
+    # DVC's `open(..., "w+")`, then a partial write: at a seeded offset, moved into the next list
+    # item's key ("- p"), which no lock schema accepts (a cut inside a value, "md5: 3b7a", can
+    # still read: DVC then sees a changed stage and reruns it, which needs no repair)
+    start = random.Random(17 + k).randrange(len(full) // 20, len(full) - len(full) // 20)
+    cut = full.index("\n    - path:", start) + len("\n    - p")
     lock = tmp_path / "dvc.lock"
     lock.write_text(full[:cut])
-    if problem(full[:cut]) is None:
-        pytest.skip(f"the cut at {cut} left a lock DVC reads")
+    assert problem(full[:cut]) is not None
     note = repair(lock, backup=tmp_path / "broken")
     assert note and "kept" in note and "run-cache" in note
     assert (tmp_path / "broken").read_text() == full[:cut]  # nothing destroyed

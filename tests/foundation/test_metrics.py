@@ -17,10 +17,17 @@ def _records(schedule, seed, scene, per_target_steps, trials=2):
 
 
 def test_scene_stats_hand_computed():
-    df = pd.DataFrame(_records("drl1", 0, "a", [10, 20, 30]))
-    s = scene_stats(df).iloc[0]
-    assert (s["max"], s["min"], s["mean"]) == (30, 10, 20)
-    assert s["std"] == pytest.approx(np.sqrt(200 / 3))
+    """The per-scene values Table 1 divides; a target without a success drops out of the
+    successes reading, and a scene with none has no row."""
+    df = pd.DataFrame(_records("drl1", 0, "a", [10, 20, 30]) + _records("drl1", 0, "b", [200, 200])
+                      + _records("il1", 0, "a", [10, 200]))
+    s = scene_stats(df).set_index(["schedule", "scene"])
+    assert tuple(s.loc[("drl1", "a"), ["max", "min", "mean"]]) == (30, 10, 20)
+    assert s.loc[("drl1", "a"), "std"] == pytest.approx(np.sqrt(200 / 3))
+    assert s.loc[("il1", "a"), "mean"] == 105  # the cap reading: failures count their steps
+    ok = scene_stats(df, failures="successes").set_index(["schedule", "scene"])
+    assert tuple(ok.loc[("il1", "a"), ["max", "min", "mean", "std"]]) == (10, 10, 10, 0)
+    assert ("drl1", "b") not in ok.index
 
 
 def test_table1_normalisation_hand_computed():

@@ -318,3 +318,16 @@ def test_the_training_log_is_written_while_training_runs_and_equals_the_final_on
     final_rows = {p.relative_to(out / "dvclive"): [r.split("\t")[1:] for r in p.read_text().splitlines()]
                   for p in (out / "dvclive/plots").rglob("*.tsv")}
     assert live_rows == final_rows  # step and value columns (the first is a timestamp)
+
+
+@pytest.mark.parametrize("stats,needle", [({"loss": 1.0}, "'frames', a whole number > 0; got None"),
+                                          ({"frames": 0}, "got 0"),
+                                          ({"frames": 40}, "must return 'episodes'")])
+def test_an_update_that_breaks_the_trainer_protocol_is_named(monkeypatch, stats, needle):
+    """run_schedule checks the first update of a phase against the Trainer protocol (registry.py)."""
+    from pipeline.nav.algorithms import a2c
+
+    ss, data = tiny_setup()
+    monkeypatch.setattr(a2c.A2C, "update", lambda self, lr: dict(stats))
+    with pytest.raises(TypeError, match=f"algorithm 'drl'.*{needle}"):
+        run_schedule(sched([{"algorithm": "drl", "budget": {"frames": 200}}]), ss, data, tiny_cfg(), seed=0)

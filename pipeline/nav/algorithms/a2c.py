@@ -36,7 +36,7 @@ import torch
 from torch import nn
 
 from pipeline.nav.env import EnvConfig, NavEnv, SceneSet
-from pipeline.nav.model import SiameseActorCritic, contiguous_groups
+from pipeline.nav.model import SiameseActorCritic, contiguous_groups, sample_actions
 
 
 # The valid values of each A2C option: declared once, as the types of A2CConfig's fields (which
@@ -226,12 +226,6 @@ def a2c_loss(logp_action: torch.Tensor, entropy: torch.Tensor, values: torch.Ten
 def linear_lr(lr0: float, done: float, total: float) -> float:
     """lr annealed linearly from ``lr0`` at ``done = 0`` to 0 at ``done >= total``."""
     return lr0 * max(0.0, 1.0 - done / total) if total > 0 else lr0
-
-
-def sample_actions(probs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """One categorical draw per row by inverse CDF (one uniform per row)."""
-    u = torch.rand(probs.shape[0], 1, generator=generator, dtype=probs.dtype)
-    return (probs.cumsum(1) < u).sum(1).clamp_max(probs.shape[1] - 1)
 
 
 def per_worker_loss(model: SiameseActorCritic, env: NavEnv, generator: torch.Generator, *, t_max: int = 5,

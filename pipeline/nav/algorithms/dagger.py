@@ -28,11 +28,10 @@ from typing import Any, ClassVar, Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.algorithms.a2c import sample_actions
 from pipeline.nav.algorithms.bc import BC, BCConfig
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import EnvConfig, NavEnv, SceneSet
-from pipeline.nav.model import SiameseActorCritic, contiguous_groups
+from pipeline.nav.model import SiameseActorCritic, contiguous_groups, sample_actions
 
 
 @dataclass(frozen=True)

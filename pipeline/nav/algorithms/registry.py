@@ -1,12 +1,12 @@
 """The navigation training algorithms, one entry each: the schedule parser, the runner, the
 training curves and the report read what an algorithm is from here.
 
-Adding an algorithm takes, today: its module under ``pipeline/nav/algorithms/`` (a trainer with
-``update(lr) -> dict``, ``state_dict()``, ``load_state_dict()``) and one entry in ``ALGORITHMS``;
-its config dataclass as a field of :class:`pipeline.nav.schedule.TrainConfig` and its section in
-``conf/train/default.yaml``; ``train.<section>`` in the train stage's params in ``dvc.yaml``; any
-statistic it wants logged beyond the fixed keys of ``pipeline.nav.train._aggregate``; and a
-schedule in ``conf/schedule/`` that names it.
+Adding an algorithm takes, today: its module under ``pipeline/nav/algorithms/`` (a
+:class:`Trainer`) and one entry in ``ALGORITHMS``; its config dataclass (with ``lr`` and
+``anneal_lr``) as a field of :class:`pipeline.nav.schedule.TrainConfig` and its section in
+``conf/train/default.yaml``;
+``train.<section>`` in the train stage's params in ``dvc.yaml``; any statistic it wants logged
+beyond :data:`LOGGED`; and a schedule in ``conf/schedule/`` that names it.
 """
 
 from __future__ import annotations
@@ -22,12 +22,43 @@ from pipeline.nav.algorithms.bc import BC
 from pipeline.nav.algorithms.dagger import DAgger
 
 
-class Trainer(Protocol):
-    """One algorithm's training state around a shared network."""
+LOGGED = ("loss", "policy_loss", "value_loss", "entropy", "accuracy", "lr", "grad_norm")
+"""the statistics of an update that the training log averages (over ``train.log_every_updates``)"""
 
-    def update(self, lr: float) -> dict[str, Any]: ...  # one optimiser step; its statistics
+
+class Trainer(Protocol):
+    """One algorithm's training state around a shared network: what
+    :func:`pipeline.nav.train.run_schedule` asks of it, and all it asks.
+
+    - ``update(lr)`` makes one optimiser step at learning rate ``lr`` (run_schedule computes it from
+      the algorithm's config section: ``lr``, annealed linearly to 0 over the phase when
+      ``anneal_lr``) and returns its statistics: ``frames`` (required, > 0: the environment steps
+      or training samples it consumed, counted against the phase's budget), any of :data:`LOGGED`,
+      and, for an algorithm with ``episodes=True``, ``episodes``: the lists ``length``, ``return``
+      and ``reached`` of the episodes that ended in it. Other keys are ignored.
+    - ``state_dict()`` / ``load_state_dict()`` hold everything beyond the network and the two
+      random generators (run_schedule checkpoints those) that a resumed phase needs to continue
+      exactly: optimiser state, agents, datasets, positions in an epoch.
+    """
+
+    def update(self, lr: float) -> dict[str, Any]: ...
     def state_dict(self) -> dict[str, Any]: ...
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+def check_update(name: str, stats: Any) -> None:
+    """Refuse an update whose statistics break the :class:`Trainer` protocol, naming what is wrong."""
+    import numbers
+
+    frames = stats.get("frames") if isinstance(stats, dict) else None
+    if not isinstance(frames, numbers.Integral) or isinstance(frames, bool) or frames <= 0:
+        got = stats.get("frames") if isinstance(stats, dict) else type(stats).__name__
+        raise TypeError(f"algorithm {name!r}: update() must return a dict with 'frames', a whole number > 0; got {got!r}")
+    if ALGORITHMS[name].episodes:
+        ep = stats.get("episodes")
+        if not isinstance(ep, dict) or not {"length", "return", "reached"} <= set(ep):
+            raise TypeError(f"algorithm {name!r} runs episodes: update() must return 'episodes' with the lists "
+                            f"'length', 'return' and 'reached'; got {ep!r:.80}")
 
 
 @dataclass(frozen=True)
