@@ -97,6 +97,7 @@ stages:
         - pipeline/nav/splits.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
+        - pipeline/scenes/lookalikes.py
         - data/params_checked
         - data/scenes/${item}.h5
       params:

@@ -349,6 +349,7 @@ splits:
   num_eval_targets: 5
   num_starts: 100
   num_train_targets: 5
+  exclude_lookalikes: null
 evaluation:
   seed: 0
   max_steps: 10000

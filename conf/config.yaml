@@ -34,6 +34,10 @@ splits:
   # null means every such state. Zhu et al. trained 5 per scene (the study does not say); with 20
   # the default DRL budget did not learn the large scenes (benchmarks/drl_sweep.md).
   num_train_targets: 5
+  # A cosine (e.g. 0.999): no state whose features are that close to another state's is drawn as
+  # an evaluation target (no image-goal policy can tell such a pair apart; see
+  # `python -m pipeline.scenes.lookalikes`). null: every state may be drawn, as the committed run did.
+  exclude_lookalikes: null
 
 evaluation:
   seed: 0

@@ -79,7 +79,7 @@ SECTION_RANGES = {
     "train.seeds": ">=0", "train.datasets_seed": ">=0",
     "experts.all_pairs_max_states": ">=0",
     "splits.seed": ">=0", "splits.num_eval_targets": ">=1", "splits.num_starts": ">=1",
-    "splits.num_train_targets": ">=1", "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
+    "splits.num_train_targets": ">=1", "splits.exclude_lookalikes": "(0,1]", "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
     "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1",
     "generalisation.starts_per_target": ">=1", "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1",
     "generalisation.traces_per_scene": ">=0",
@@ -93,6 +93,7 @@ SECTION_RANGES = {
 
 # Keys whose documented value null means something (the other numbers must be numbers).
 NULLABLE = ("splits.num_train_targets",  # null: every state that is not an evaluation target
+            "splits.exclude_lookalikes",  # null: any state may be an evaluation target
             "train.samples_per_unit")  # null: an IL unit is train.frames_per_unit samples
 
 

@@ -7,6 +7,7 @@ No training uses an evaluation target: BC samples and DRL episodes draw their ta
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Iterable
 
 import numpy as np
 
@@ -50,10 +51,12 @@ def make_split(
     num_eval_targets: int = 5,
     num_starts: int = 100,
     num_train_targets: int | None = 20,
+    not_eval: Iterable[int] = (),
 ) -> Split:
-    """Draw evaluation targets (each reachable from at least one other state), ``num_starts``
-    start states per evaluation target from which it is reachable (without replacement when
-    there are enough, else with), and training targets from the remaining states."""
+    """Draw evaluation targets (each reachable from at least one other state and not in
+    ``not_eval``, e.g. the states with a look-alike), ``num_starts`` start states per evaluation
+    target from which it is reachable (without replacement when there are enough, else with), and
+    training targets from the remaining states. An empty ``not_eval`` draws what it always drew."""
     n = graph.shape[0]
     if num_eval_targets < 1 or num_starts < 1:
         raise ValueError("splits.num_eval_targets and splits.num_starts must be at least 1")
@@ -61,9 +64,12 @@ def make_split(
     order = rng.permutation(n)
     eval_targets: list[int] = []
     starts: dict[str, list[int]] = {}
+    skip = {int(t) for t in not_eval}
     for cand in order:
         if len(eval_targets) == num_eval_targets:
             break
+        if int(cand) in skip:
+            continue
         dist = distances_to(graph, [int(cand)])[0]
         ok = np.flatnonzero(dist > 0)
         if ok.size == 0:
@@ -73,8 +79,8 @@ def make_split(
         starts[str(int(cand))] = sorted(int(s) for s in pick)
     if len(eval_targets) < num_eval_targets:
         raise ValueError(
-            f"scene {scene}: only {len(eval_targets)} states can serve as evaluation targets; "
-            f"splits.num_eval_targets = {num_eval_targets}"
+            f"scene {scene}: only {len(eval_targets)} states can serve as evaluation targets"
+            f"{f' ({len(skip)} excluded)' if skip else ''}; splits.num_eval_targets = {num_eval_targets}"
         )
     rest = np.array([s for s in order if int(s) not in set(eval_targets)], dtype=np.int64)
     if num_train_targets is None:

@@ -18,7 +18,12 @@ from pipeline.scenes.contract import read_scene
 
 
 def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
+    from pipeline.scenes.lookalikes import lookalikes
+
     scene = read_scene(scene_path, load_observation=False, check_distances=False)
+    threshold = cfg.get("exclude_lookalikes")
+    not_eval = () if threshold is None else \
+        [int(s) for s in lookalikes(scene.features(), float(threshold)).has_twin.nonzero()[0]]
     split = make_split(
         scene.graph,
         scene=scene.name,
@@ -26,6 +31,7 @@ def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
         num_eval_targets=int(cfg["num_eval_targets"]),
         num_starts=int(cfg["num_starts"]),
         num_train_targets=None if cfg["num_train_targets"] is None else int(cfg["num_train_targets"]),
+        not_eval=not_eval,
     )
     write_json(out, split.to_dict())
     return split

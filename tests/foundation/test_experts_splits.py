@@ -93,3 +93,43 @@ def test_split_bad_counts(scene):
         make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=10_000)
     with pytest.raises(ValueError, match="overlap"):
         Split("g", 0, [1, 2], [2], {"2": [0]})
+
+
+def test_a_split_draws_no_excluded_state_and_is_unchanged_without_one(scene):
+    plain = make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=10, num_train_targets=10)
+    assert make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=10, num_train_targets=10,
+                      not_eval=[]) == plain
+    banned = plain.eval_targets[:2]
+    s = make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=10, num_train_targets=10,
+                   not_eval=banned)
+    assert not set(banned) & set(s.eval_targets) and len(s.eval_targets) == 5
+    assert set(s.eval_targets) >= set(plain.eval_targets[2:])  # the same draw order, the banned ones skipped
+    with pytest.raises(ValueError, match="excluded"):
+        make_split(scene.graph, scene="g", seed=5, num_eval_targets=5, num_starts=10, num_train_targets=10,
+                   not_eval=range(scene.graph.shape[0]))
+
+
+def test_the_splits_stage_keeps_look_alikes_out_of_the_evaluation_targets(scene, tmp_path):
+    """splits.exclude_lookalikes: every state with a twin (cosine >= it) stays a possible training
+    target but is never drawn for evaluation; null draws as before."""
+    from pipeline.scenes.contract import write_scene
+    from pipeline.scenes.lookalikes import lookalikes
+    from pipeline.stages import splits as stage
+
+    cfg = {"seed": 3, "num_eval_targets": 5, "num_starts": 10, "num_train_targets": None}
+    feat = scene.resnet_feature.copy()
+    plain_path = tmp_path / "g.h5"
+    write_scene(plain_path, scene)
+    plain = stage.run(plain_path, {**cfg, "exclude_lookalikes": None}, tmp_path / "plain.json")
+    for k, t in enumerate(plain.eval_targets[:3]):  # give three evaluation targets a twin each
+        feat[t] = feat[(t + 7 + k) % feat.shape[0]]
+    twins = dataclasses.replace(scene, resnet_feature=feat)
+    twin_path = tmp_path / "twins" / "g.h5"  # the same name: the split's seed derives from it
+    twin_path.parent.mkdir()
+    write_scene(twin_path, twins)
+    assert stage.run(twin_path, {**cfg, "exclude_lookalikes": None}, tmp_path / "a.json").eval_targets == \
+        plain.eval_targets
+    s = stage.run(twin_path, {**cfg, "exclude_lookalikes": 0.999}, tmp_path / "b.json")
+    has_twin = lookalikes(twins.features(), 0.999).has_twin
+    assert not has_twin[s.eval_targets].any() and has_twin[plain.eval_targets[:3]].all()
+    assert set(np.flatnonzero(has_twin)) <= set(s.train_targets)
