@@ -58,19 +58,14 @@ def repair(path: Path, backup: Path | None = None) -> str | None:
     lines = text.splitlines(keepends=True)
     starts = [i for i, line in enumerate(lines) if _STAGE.match(line)]
     names = [lines[i].strip().rstrip(":") for i in starts]
-    kept_text, kept = "", 0
     # the entry a kill cut is the last one written: try without it, then without the one before...
-    for k in range(len(starts), -1, -1):
-        candidate = "".join(lines[: starts[k]]) if k < len(starts) else text
-        if k and problem(candidate) is None:
-            kept_text, kept = candidate, k
-            break
+    kept = next((k for k in range(len(starts) - 1, 0, -1) if problem("".join(lines[: starts[k]])) is None), 0)
     backup = backup or path.parent / ".dvc" / "tmp" / f"{path.name}.broken"
     backup.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(path, backup)
-    dropped = [n for n in names[kept:]]
+    dropped = names[kept:]
     if kept:
-        write_text(path, kept_text)
+        write_text(path, "".join(lines[: starts[kept]]))
     else:
         path.unlink()
     return (f"{path}: cut short ({why}); kept {kept} whole stage records, dropped "

@@ -141,7 +141,7 @@ def field_choices(cls: type) -> dict[str, tuple[Any, ...]]:
 def build_dataclass(cls: type, data: Mapping[str, Any] | None, where: str, **overrides: Any) -> Any:
     """``cls`` from the mapping ``data`` (a config section at ``where``): unknown keys refused by
     name, values cast to the type of each field's default (null kept where the field's type admits
-None) and checked against the class's
+    None) and checked against the class's
     ``RANGES`` and its fields' ``Literal`` choices, nested dataclasses built the same way, missing
     keys left at their defaults; ``overrides`` are set as given."""
     data = dict(data or {})

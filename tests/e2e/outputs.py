@@ -41,11 +41,12 @@ def output_files(repo: Path) -> list[str]:
     return sorted(files)
 
 
-def _mask(obj):
+def masked(obj):
+    """``obj`` (parsed JSON) without the keys that say how the run went (:data:`HOW_IT_RAN`)."""
     if isinstance(obj, dict):
-        return {k: _mask(v) for k, v in obj.items() if not HOW_IT_RAN.search(str(k))}
+        return {k: masked(v) for k, v in obj.items() if not HOW_IT_RAN.search(str(k))}
     if isinstance(obj, list):
-        return [_mask(v) for v in obj]
+        return [masked(v) for v in obj]
     return obj
 
 
@@ -91,7 +92,7 @@ def normalised(path: Path):
     data = path.read_bytes()
     name = path.name
     if name.endswith(".json"):
-        return _mask(json.loads(data))
+        return masked(json.loads(data))
     if name.endswith(".csv"):
         return _table(data, ",")
     if name.endswith(".tsv"):

@@ -114,8 +114,9 @@ def test_killed_dagger_phase_resumes_to_the_same_weights(tmp_path):
     done = run_schedule(s, ss, data, c, seed=5, resume_path=ck)
     assert done.resumed
     assert all(torch.equal(a, b) for a, b in zip(done.model.state_dict().values(), full.model.state_dict().values()))
-    assert [{k: v for k, v in p.items() if k not in ("wall_seconds", "resumed")} for p in done.phases] == \
-        [{k: v for k, v in p.items() if k not in ("wall_seconds", "resumed")} for p in full.phases]
+    from tests.e2e.outputs import masked
+
+    assert masked(done.phases) == masked(full.phases) and done.phases[-1]["frames"] == full.phases[-1]["frames"]
 
 
 @pytest.mark.parametrize("bad,needle", [({"rollout_steps": 0}, "train.dagger.rollout_steps: 0"),

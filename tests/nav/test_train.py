@@ -234,8 +234,9 @@ def test_resume_after_a_real_sigkill(tmp_path, delay_s, uninterrupted_kill_sched
     assert same(weights(resumed.model), weights(full.model))
     # the phase records, which the stage writes to phases.json, are those of the run never killed
     # but for the clock and the flag that says it resumed
-    clockless = [[{k: v for k, v in p.items() if k not in ("wall_seconds", "resumed")} for p in r.phases] for r in (resumed, full)]
-    assert clockless[0] == clockless[1]
+    from tests.e2e.outputs import masked
+
+    assert masked(resumed.phases) == masked(full.phases) and len(full.phases) == 3
 
 
 def test_equal_weights_give_equal_model_bytes(tmp_path):

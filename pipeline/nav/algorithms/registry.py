@@ -52,7 +52,7 @@ def check_update(name: str, stats: Any) -> None:
 
     frames = stats.get("frames") if isinstance(stats, dict) else None
     if not isinstance(frames, numbers.Integral) or isinstance(frames, bool) or frames <= 0:
-        got = stats.get("frames") if isinstance(stats, dict) else type(stats).__name__
+        got = frames if isinstance(stats, dict) else type(stats).__name__
         raise TypeError(f"algorithm {name!r}: update() must return a dict with 'frames', a whole number > 0; got {got!r}")
     if ALGORITHMS[name].episodes:
         ep = stats.get("episodes")
