@@ -464,7 +464,7 @@ stages:
       - pipeline/usv/policy.py
       - pipeline/usv/train.py
       - data/params_checked
-      - data/usv/demos   # read by GAIL runs only; TRPO runs list it too (one matrix)
+      - data/usv/demos   # read by GAIL and BC runs only; TRPO runs list it too (one matrix)
     params:
       - usv.env
       - usv.reward
@@ -472,6 +472,8 @@ stages:
       - usv.gail
       - usv.bc
       - usv.train
+      - usv.evaluate.n_episodes   # the learning curve's start sets
+      - usv.evaluate.extended
     outs:
       - models/usv/${item.setup}-${item.method}-${item.seed}
   usv_evaluate:
@@ -596,6 +598,8 @@ stages:
           cache: false
     plots:
       - reports/usv/paths.png:
+          cache: false
+      - reports/usv/curves.png:
           cache: false
 
 # Charts that overlay schedules (`make plots`, `dvc plots show`, `dvc plots diff HEAD~1`). The

@@ -175,6 +175,8 @@ usv:
   - 0
   - 1
   - 2
+  - 3
+  - 4
   setups:
   - gaussian_positional
   - categorical_positional
@@ -251,6 +253,8 @@ usv:
     d_batch: 256
     absorbing: single
     logit_clip: 5.0
+    grad_penalty: 0.0
+    bc_init: 500
   bc:
     batch_size: 256
     lr: 0.001
@@ -258,9 +262,10 @@ usv:
   train:
     total_steps:
       gail: 49152
-      trpo: 32768
+      trpo: 49152
       bc: 2000
     torch_threads: 1
+    curve_points: 12
   evaluate:
     n_episodes: 15
     expert_seed: 0
@@ -342,6 +347,18 @@ usv:
             current:
             - 0.0
             - 0.5
+      gail_from_scratch:
+        method: gail
+        note: the study's GAIL - the policy starts from random weights, not from 500 BC updates
+        set:
+          gail:
+            bc_init: 0
+      gail_grad_penalty:
+        method: gail
+        note: a gradient penalty (weight 10) on the discriminator, on top of the BC start
+        set:
+          gail:
+            grad_penalty: 10.0
 experts:
   all_pairs_max_states: 4000
 splits:

@@ -85,7 +85,7 @@ SECTION_RANGES = {
     "generalisation.traces_per_scene": ">=0",
     "report.bootstrap": ">=1",
     "usv.seed": ">=0", "usv.seeds": ">=0", "usv.ablations.seeds": ">=0", "usv.train.total_steps.*": ">=1",
-    "usv.train.torch_threads": ">=1", "usv.evaluate.n_episodes": ">=1", "usv.evaluate.*_seed": ">=0",
+    "usv.train.torch_threads": ">=1", "usv.train.curve_points": ">=0", "usv.evaluate.n_episodes": ">=1", "usv.evaluate.*_seed": ">=0",
     "usv.evaluate.*.n_episodes": ">=1", "usv.evaluate.*.seed": ">=0", "usv.evaluate.*.heading_noise_deg": ">=0",
     "usv.evaluate.*.goal_offset": ">=0", "usv.report.ci_level": "(0,1)",
 }

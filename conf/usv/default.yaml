@@ -1,7 +1,7 @@
 # USV steering around a pole: GAIL vs. pure RL (TRPO). Hydra group `usv`, option `default`.
 # Every key here is a field of a frozen dataclass in pipeline/usv/ (documented there).
 seed: 0                    # demonstrations (scripted-expert variability and starts)
-seeds: [0, 1, 2]           # training seeds per (setup, method)
+seeds: [0, 1, 2, 3, 4]     # training seeds per (setup, method)
 setups: [gaussian_positional, categorical_positional, gaussian_radar, categorical_radar]
 methods: [gail, trpo, bc]  # bc: beyond the study, the baseline GAIL is usually compared with
 env:                       # pipeline.usv.env.EnvConfig
@@ -69,6 +69,8 @@ gail:                      # pipeline.usv.algorithms.gail.GAILConfig
   d_batch: 256
   absorbing: single         # single (one absorbing state, DAC) | outcome (goal and fail states) | none (bootstrap 0)
   logit_clip: 5.0
+  grad_penalty: 0.0        # gradient penalty on the discriminator (mixed expert/policy inputs; 0: none)
+  bc_init: 500             # behavioural-cloning updates (usv.bc) of the policy before GAIL starts (0: none, as in the study)
 bc:                        # pipeline.usv.algorithms.bc.BCConfig: supervised on the same demonstrations
   batch_size: 256
   lr: 0.001
@@ -76,9 +78,10 @@ bc:                        # pipeline.usv.algorithms.bc.BCConfig: supervised on 
 train:
   total_steps:             # environment steps per training run (bc: minibatch updates, no simulator)
     gail: 49152
-    trpo: 32768
+    trpo: 49152
     bc: 2000
   torch_threads: 1
+  curve_points: 12         # learning-curve measurements per run (validation and extended starts; 0: none)
 evaluate:
   n_episodes: 15           # fixed validation starts (the study's protocol)
   expert_seed: 0
@@ -127,3 +130,11 @@ ablations:                 # stage usv_ablation@<variant>: one change against th
       method: trpo
       note: the same vessel and current for pure RL
       set: {env: {yaw_time_constant: 2.0, max_yaw_rate_deg: 10.0, current: [0.0, 0.5]}}
+    gail_from_scratch:
+      method: gail
+      note: the study's GAIL - the policy starts from random weights, not from 500 BC updates
+      set: {gail: {bc_init: 0}}
+    gail_grad_penalty:
+      method: gail
+      note: a gradient penalty (weight 10) on the discriminator, on top of the BC start
+      set: {gail: {grad_penalty: 10.0}}

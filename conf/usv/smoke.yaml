@@ -10,6 +10,8 @@ env:
   radar_size: 16
 expert:
   n_trajectories: 5
+gail:
+  bc_init: 20
 trpo:
   n_envs: 4
   n_steps: 64
@@ -18,6 +20,7 @@ train:
     gail: 512
     trpo: 512
     bc: 50
+  curve_points: 2
 evaluate:
   extended:
     n_episodes: 20

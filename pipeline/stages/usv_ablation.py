@@ -39,6 +39,8 @@ from pipeline.usv.variants import DEMO_KEYS, variant_config
 def run(usv: dict[str, Any], name: str, demos_dir: str | Path = layout.USV_DEMOS,
         out: str | Path | None = None) -> dict[str, Any]:
     method, cfg = variant_config(usv, name)
+    # an ablation compares final rates with the defaults'; learning curves are usv_train's
+    cfg = {**cfg, "train": {**cfg["train"], "curve_points": 0}}
     setups = list(get(usv, "ablations.setups", source="usv"))
     seeds = [int(s) for s in get(usv, "ablations.seeds", source="usv")]
     for s in setups:

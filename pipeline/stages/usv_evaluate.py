@@ -2,7 +2,7 @@
 
 Per model: the study's 15 fixed starts with deterministic actions (paths kept), the same starts
 with sampled actions, an extended set of starts spread the same way, and a shifted set (start
-heading noise, sideways goal offsets). Writes one JSON (default ``data/usv/evaluation.json``)
+heading noise, sideways goal offsets); and the learning curve usv_train measured. Writes one JSON (default ``data/usv/evaluation.json``)
 with paths, end reasons, closest approaches and both success rules (see
 :mod:`pipeline.usv.evaluate`). Reads ``usv.setups``, ``usv.methods``, ``usv.seeds``,
 ``usv.env``, ``usv.expert``, ``usv.evaluate``.
@@ -11,6 +11,7 @@ with paths, end reasons, closest approaches and both success rules (see
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +57,8 @@ def run(usv: dict[str, Any], models_root: str | Path = layout.USV_MODELS,
                 sampled = evaluate_policy(actor, cfg, n, sample_seed=sample_seed + seed)
                 rec["sampled"] = {k: sampled[k] for k in OUTCOME_KEYS}
                 rec.update(outcomes(actor, cfg, scenarios))
+                curve = path / "curve.json"  # written by usv_train since learning curves exist
+                rec["curve"] = json.loads(curve.read_text()) if curve.exists() else []
                 runs.append({"setup": setup, "method": method, "seed": seed, **rec})
     expert_rng = np.random.default_rng(int(get(usv, "evaluate.expert_seed", source="usv")))
     expert = evaluate_expert(usvlib.env_config(usv, "positional"), usvlib.expert_config(usv), expert_rng, n)

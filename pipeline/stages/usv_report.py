@@ -1,7 +1,7 @@
 """Stage ``usv_report``: table, metrics and example-path figure from the evaluation record only.
 
 Writes ``<out_dir>/table.md``, ``table.csv``, ``ablations.md`` (from ``data/usv/ablations/``),
-``metrics.json`` and ``paths.png``. Reads
+``metrics.json``, ``paths.png`` and ``curves.png`` (learning curves). Reads
 ``usv.report`` and, for the notes on how the numbers were made, ``usv.env``, ``usv.expert``,
 ``usv.train``, ``usv.gail`` and ``usv.reward``.
 """
@@ -45,6 +45,8 @@ def run(evaluation: dict[str, Any], report_params: dict[str, Any], out_dir: str 
     write_json(out_dir / "metrics.json", report.metrics(rows, evaluation))
     with atomic_path(out_dir / "paths.png") as tmp:
         report.plot_paths(evaluation, tmp)
+    with atomic_path(out_dir / "curves.png") as tmp:
+        report.plot_curves(evaluation, tmp)
     return rows
 
 

@@ -1,8 +1,10 @@
 """Stage ``usv_train``: train one (setup, method, seed) policy, GAIL or pure-RL TRPO.
 
 Writes ``<out_dir>/policy.pt`` (actor weights and what is needed to rebuild it) and
-``<out_dir>/train_log.json`` (one record per iteration). Reads ``usv.env``, ``usv.reward``,
-``usv.trpo``, ``usv.gail`` and ``usv.train``; GAIL also reads the demonstrations.
+``<out_dir>/train_log.json`` (one record per iteration) and ``<out_dir>/curve.json`` (first-pass
+success on the validation and extended starts against environment steps, BC: updates). Reads
+``usv.env``, ``usv.reward``, ``usv.trpo``, ``usv.gail``, ``usv.bc``, ``usv.train`` and the start
+sets of ``usv.evaluate``; GAIL and BC also read the demonstrations.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ def run(setup: str, method: str, seed: int, usv: dict[str, Any], demos_dir: str 
         with atomic_path(out_dir, directory=True) as tmp:
             save_policy(tmp / "policy.pt", res["actor"], res["meta"])
             write_json(tmp / "train_log.json", res["log"])
+            write_json(tmp / "curve.json", res["curve"])
     return res
 
 

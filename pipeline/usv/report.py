@@ -129,6 +129,9 @@ def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level
               f"({100 * np.mean(expert['success']):.1f} % lenient).", ""]
     for c in qualitative_claims(rows):
         lines.append(f"- Claim: {c['claim']}: {'holds' if c['holds'] else 'does not hold'} here.")
+    curve_lines = curves_markdown(curve_rows(evaluation))
+    if curve_lines:
+        lines += ["", *curve_lines]
     if usv is not None:
         lines += ["", *setup_notes(usv)]
     return "\n".join(lines) + "\n"
@@ -169,7 +172,11 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
         f"the pole, heading noise {env.get('heading_noise_deg', '?')} deg, goal offset {env.get('goal_offset', '?')} m; "
         f"radar {env.get('radar_size', '?')} x {env.get('radar_size', '?')} px over +-{env.get('radar_range', '?')} m.",
         f"- **Budgets**: GAIL {budgets.get('gail', '?'):,} and TRPO {budgets.get('trpo', '?'):,} environment steps per "
-        f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}"
+        f"run; GAIL reward form {gail.get('reward_form', '?')}, absorbing states {gail.get('absorbing', '?')}, "
+        + (f"the policy first cloned from the demonstrations by {gail['bc_init']:,} BC updates (not in the study), "
+           if gail.get("bc_init") else "the policy starting from random weights (as in the study), ")
+        + (f"a gradient penalty of weight {gail['grad_penalty']} on the discriminator (not in the study)"
+           if gail.get("grad_penalty") else "no gradient penalty")
         + (f"; BC (beyond the study) {budgets['bc']:,} minibatch updates on the demonstrations, no simulator."
            if "bc" in budgets else "."),
         f"- **RL terminal values**: `usv.reward.absorbing: {usv.get('reward', {}).get('absorbing', '?')}` - a goal "
@@ -323,6 +330,95 @@ def plot_paths(evaluation: dict[str, Any], path) -> None:
         half = (pts.max(0) - pts.min(0)).max() / 2 + 20.0  # a square window, 20 m margin
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+CURVE_SET = "extended"  # the curves' start set: 200 starts, a smaller sampling error than the study's 15
+FLAT_WITHIN = 0.05  # a curve has flattened once it stays within this of its last value
+
+
+def curves(evaluation: dict[str, Any], setup: str, method: str, start_set: str = CURVE_SET) -> tuple[np.ndarray, np.ndarray]:
+    """``(steps, rates)`` of one setup and method's learning curves, rates (seeds, points) on
+    ``start_set``; empty arrays where the runs recorded none (or not at the same budgets)."""
+    recs = sorted((r for r in evaluation["runs"] if r["setup"] == setup and r["method"] == method),
+                  key=lambda r: r["seed"])
+    curves_ = [r.get("curve") or [] for r in recs]
+    if not curves_ or not all(curves_) or len({tuple(p["steps"] for p in c) for c in curves_}) != 1:
+        return np.zeros(0), np.zeros((0, 0))
+    return (np.array([p["steps"] for p in curves_[0]]),
+            np.array([[p[start_set] for p in c] for c in curves_], dtype=np.float64))
+
+
+def flattens_at(steps: np.ndarray, mean: np.ndarray, within: float = FLAT_WITHIN) -> int | None:
+    """The first budget from which the mean curve stays within ``within`` of its last value."""
+    if len(steps) == 0:
+        return None
+    off = np.abs(mean - mean[-1]) > within + 1e-12
+    later = np.flatnonzero(off)
+    return int(steps[later[-1] + 1]) if later.size else int(steps[0])
+
+
+def curve_rows(evaluation: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per setup and method: the mean curve's first, best and last rate and where it flattens."""
+    rows = []
+    for setup in evaluation["setups"]:
+        for method in evaluation["methods"]:
+            steps, rates = curves(evaluation, setup, method)
+            if len(steps) == 0:
+                continue
+            mean = rates.mean(0)
+            rows.append({"setup": setup, "method": method, "label": METHODS[method].label,
+                         "budget": int(steps[-1]), "start": float(mean[0]), "best": float(mean.max()),
+                         "best_at": int(steps[int(mean.argmax())]), "last": float(mean[-1]),
+                         "flattens_at": flattens_at(steps, mean), "seeds": len(rates)})
+    return rows
+
+
+def curves_markdown(rows: list[dict[str, Any]]) -> list[str]:
+    """The learning-curve table for ``table.md`` (nothing when no run recorded a curve)."""
+    if not rows:
+        return []
+    lines = ["## Learning curves", "",
+             f"First-pass success on the {CURVE_SET} starts (deterministic actions) measured during training, mean over "
+             f"seeds; `reports/usv/curves.png` draws every seed. Flattens at: the first budget from which the mean "
+             f"stays within {FLAT_WITHIN * 100:.0f} points of its last value. Budgets are environment steps (BC: "
+             "minibatch updates; GAIL's count starts after any behavioural-cloning initialisation).", "",
+             "| setup | method | budget | at 0 % | best % (at) | last % | flattens at |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['setup']} | {r['label']} | {r['budget']:,} | {r['start'] * 100:.1f} | "
+                     f"{r['best'] * 100:.1f} ({r['best_at']:,}) | {r['last'] * 100:.1f} | {r['flattens_at']:,} |")
+    return lines
+
+
+def plot_curves(evaluation: dict[str, Any], path) -> None:
+    """One panel per setup: first-pass success on the curve start set against training budget, a
+    thin line per seed and a thick mean per method; BC (updates, not environment steps) beneath."""
+    setups = list(evaluation["setups"])
+    env_methods = [m for m in evaluation["methods"] if m != "bc"]
+    rows = 2 if "bc" in evaluation["methods"] else 1
+    fig, axes = plt.subplots(rows, len(setups), figsize=(4.2 * len(setups), 3.4 * rows), squeeze=False)
+    colours = {"gail": "tab:orange", "trpo": "tab:blue", "bc": "tab:green"}
+    for j, setup in enumerate(setups):
+        for row, methods in enumerate([env_methods, ["bc"]][:rows]):
+            ax = axes[row, j]
+            for method in methods:
+                steps, rates = curves(evaluation, setup, method)
+                if len(steps) == 0:
+                    continue
+                for r in rates:
+                    ax.plot(steps, r * 100, "-", color=colours.get(method), lw=0.7, alpha=0.45)
+                ax.plot(steps, rates.mean(0) * 100, "-", color=colours.get(method), lw=2.2,
+                        label=f"{METHODS[method].label} ({len(rates)} seeds)")
+            ax.set_ylim(-3, 103)
+            ax.grid(alpha=0.3)
+            ax.set_title(setup.replace("_", " "), fontsize=10)
+            ax.set_xlabel("minibatch updates" if methods == ["bc"] else "environment steps", fontsize=9)
+            if j == 0:
+                ax.set_ylabel(f"first-pass success, {CURVE_SET} starts (%)", fontsize=9)
+            if ax.lines:
+                ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)

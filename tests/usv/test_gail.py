@@ -108,3 +108,53 @@ def test_gail_imitates_expert_on_point_task():
     # greedy success over the last 5 iterations (a single iteration can dip while D and pi chase)
     assert np.mean(success[-5:]) >= 0.85, success
     assert action_error() < 0.4  # untrained: > 0.8
+
+
+class _LinearD(torch.nn.Module):
+    """D(x, u, flags) = w . [x, u, flags]: its gradient is w wherever it is taken."""
+
+    def __init__(self, w):
+        super().__init__()
+        self.w = torch.nn.Parameter(torch.as_tensor(w, dtype=torch.float32))
+
+    def forward(self, obs, deg, flags):
+        return torch.cat([obs, deg.reshape(-1, 1), flags], 1) @ self.w
+
+
+def test_gradient_penalty_by_hand():
+    gen = torch.Generator().manual_seed(0)
+    e = (torch.randn(8, 3, generator=gen), torch.randn(8, generator=gen), torch.zeros(8, 2))
+    p = (torch.randn(8, 3, generator=gen), torch.randn(8, generator=gen), torch.zeros(8, 2))
+    # ||w|| = 3, so (3 - 1)^2 = 4 at every mixed input; ||w|| = 1 costs nothing
+    assert float(gail.gradient_penalty(_LinearD([2.0, 1.0, 0.0, 2.0, 0.0, 0.0]), e, p, gen)) == pytest.approx(4.0)
+    assert float(gail.gradient_penalty(_LinearD([0.0, 0.0, 0.6, 0.0, 0.0, 0.8]), e, p, gen)) == pytest.approx(0.0, abs=1e-6)
+    # it is taken at the mixed points: a quadratic D has gradient 2 x there, between the two sets
+    quad = lambda obs, deg, flags: (obs ** 2).sum(1)  # noqa: E731
+    zero = (torch.zeros(8, 3), torch.zeros(8), torch.zeros(8, 2))
+    ones = (torch.ones(8, 3), torch.zeros(8), torch.zeros(8, 2))
+    a = torch.rand(8, 1, generator=torch.Generator().manual_seed(1))
+    expected = (((2 * a.squeeze(1) * math.sqrt(3)) - 1) ** 2).mean()
+    assert float(gail.gradient_penalty(quad, ones, zero, torch.Generator().manual_seed(1))) == pytest.approx(float(expected))
+
+
+def test_the_penalty_keeps_the_discriminator_smooth():
+    """Trained on separable pairs, the penalised discriminator's input gradient stays near 1
+    while the plain one's grows: the property the penalty exists for."""
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    obs, acts, ends = _expert_data(rng)
+    expert = gail.ExpertSet(obs, acts, ends, "gaussian", "none")
+    p_obs = rng.uniform(-1, 1, (512, 1)).astype(np.float32)
+    p_deg, p_flags = rng.uniform(-30, 30, 512), np.zeros((512, 2), np.float32)
+    norms = {}
+    for weight in (0.0, 10.0):
+        torch.manual_seed(0)
+        disc = Discriminator(1, None)
+        opt = torch.optim.Adam(disc.parameters(), lr=3e-3)
+        cfg = gail.GAILConfig(d_epochs=30, grad_penalty=weight, absorbing="none")
+        gail.train_discriminator(disc, opt, expert, p_obs, p_deg, p_flags, cfg, torch.Generator().manual_seed(0))
+        x = torch.as_tensor(p_obs).requires_grad_(True)
+        u = torch.as_tensor(p_deg, dtype=torch.float32).requires_grad_(True)
+        gx, gu = torch.autograd.grad(disc(x, u, torch.as_tensor(p_flags)).sum(), (x, u))
+        norms[weight] = float(torch.sqrt(gx.squeeze(1) ** 2 + gu ** 2).mean())
+    assert norms[10.0] < 2.0 < norms[0.0], norms

@@ -73,7 +73,12 @@ def test_whole_usv_part_on_smoke_config(tmp_path):
     assert metrics["expert_success"] == 100.0 and metrics["reward_normalised"] is True
     assert metrics["gaussian_radar_IL"]["paper"] == 53.3
     table = (tmp_path / "rep" / "table.md").read_text()
-    assert "normalised, G = exp" in table and table.count("| gaussian_radar |") == 3 and "| gaussian_radar | BC |" in table
+    main_table, curve_table = table.split("## Learning curves")
+    assert "normalised, G = exp" in table and main_table.count("| gaussian_radar |") == 3
+    assert "| gaussian_radar | BC |" in main_table
+    # one learning-curve row per setup and method, budgets as configured
+    assert curve_table.count("| gaussian_radar |") == 3 and "| categorical_radar | IL | 512 |" in curve_table
+    assert (tmp_path / "rep" / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "Fisher" in table and "scripted helmsman" in table and "5 runs" in table
     assert (tmp_path / "rep" / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len((tmp_path / "rep" / "table.csv").read_text().splitlines()) == 13
@@ -88,6 +93,57 @@ def test_same_config_and_seed_give_identical_records(tmp_path):
     c = usv_train.run("categorical_radar", "gail", 4, usv, tmp_path / "demos", progress=False)
     assert a["log"] == b["log"] and a["log"] != c["log"]
     assert all(torch.equal(x, y) for x, y in zip(a["actor"].state_dict().values(), b["actor"].state_dict().values()))
+
+
+@pytest.mark.parametrize("method", ["gail", "bc"])
+def test_a_learning_curve_measures_without_changing_the_training(tmp_path, method):
+    usv = smoke()
+    usv_demos.run(usv, tmp_path / "demos")
+    plain = {**usv, "train": {**usv["train"], "curve_points": 0}}
+    curved = {**usv, "train": {**usv["train"], "curve_points": 3}}
+    a = usv_train.run("categorical_radar", method, 0, plain, tmp_path / "demos", progress=False)
+    b = usv_train.run("categorical_radar", method, 0, curved, tmp_path / "demos", tmp_path / "m", progress=False)
+    assert a["log"] == b["log"] and a["curve"] == []
+    assert all(torch.equal(x, y) for x, y in zip(a["actor"].state_dict().values(), b["actor"].state_dict().values()))
+    total = usv["train"]["total_steps"][method]
+    steps = [p["steps"] for p in b["curve"]]
+    # at 0, then at the first record past each third of the budget (smoke GAIL: 256 steps an iteration)
+    assert steps[0] == 0 and steps[-1] == total and steps == sorted(set(steps)) and 2 <= len(steps) <= 4
+    assert json.loads((tmp_path / "m" / "curve.json").read_text()) == b["curve"]
+    # the last point is what the evaluation stage measures on the same starts
+    env = usvlib.env_config(usv, "radar")
+    from pipeline.usv.evaluate import evaluate_policy
+    assert b["curve"][-1]["validation"] == np.mean(evaluate_policy(b["actor"], env, 15)["success_first_pass"])
+    ext = usvlib.start_set(usv, "extended").scenario(env)
+    assert b["curve"][-1]["extended"] == np.mean(evaluate_policy(b["actor"], env, scenario=ext)["success_first_pass"])
+    with pytest.raises(SetupError, match=r"usv.train.curve_points: -1; expected a whole number >= 0"):
+        usv_train.run("categorical_radar", method, 0, {**usv, "train": {**usv["train"], "curve_points": -1}},
+                      tmp_path / "demos")
+
+
+def test_gail_can_start_from_cloning_the_demonstrations(tmp_path, monkeypatch):
+    """``gail.bc_init: N``: the first GAIL update starts from exactly the policy N BC updates give."""
+    from pipeline.usv import train as usvtrain
+
+    usv = smoke()
+    usv_demos.run(usv, tmp_path / "demos")
+    started = []
+    real_start = usvtrain.LearningCurve.start
+    monkeypatch.setattr(usvtrain.LearningCurve, "start", lambda self: (started.append(
+        {k: v.clone() for k, v in self.actor.state_dict().items()}), real_start(self)))
+    bc_only = {**usv, "train": {**usv["train"], "total_steps": {**usv["train"]["total_steps"], "bc": 20}}}
+    cloned = usv_train.run("categorical_radar", "bc", 0, bc_only, tmp_path / "demos", progress=False)
+    gail_bc = {**usv, "gail": {**usv["gail"], "bc_init": 20}}
+    usv_train.run("categorical_radar", "gail", 0, gail_bc, tmp_path / "demos", progress=False)
+    scratch = {**usv, "gail": {**usv["gail"], "bc_init": 0}}
+    usv_train.run("categorical_radar", "gail", 0, scratch, tmp_path / "demos", progress=False)
+    after_bc = cloned["actor"].state_dict()
+    assert all(torch.equal(after_bc[k], started[1][k]) for k in after_bc)  # GAIL began where BC ended
+    assert not all(torch.equal(started[0][k], started[1][k]) for k in after_bc)  # BC had moved it
+    assert all(torch.equal(started[0][k], started[2][k]) for k in after_bc)  # without bc_init: untouched
+    with pytest.raises(ConfigError, match=r"usv.gail.bc_init"):
+        usv_train.run("categorical_radar", "gail", 0, {**usv, "gail": {**usv["gail"], "bc_init": -1}},
+                      tmp_path / "demos")
 
 
 def test_bad_inputs_fail_before_training(tmp_path):

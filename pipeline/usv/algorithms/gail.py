@@ -35,6 +35,18 @@ return after a termination of kind k is then ``f(D(abs_k)) / (1 - gamma)``.
 * ``"none"``: bootstrap with 0 at terminations, as Ho & Ermon's GAIL does.
 A *truncated* episode (step cap) did not end in the MDP: it bootstraps with ``V(x_T)``.
 Logits are clipped to +-``logit_clip`` so that ``f`` and the absorbing values stay finite.
+
+Two stabilisers from the GAIL literature (the study's GAIL has neither; ``bc_init`` is on by
+default, measured in ``benchmarks/usv_gail_sweep.md`` and the ablations ``gail_from_scratch`` and
+``gail_grad_penalty``):
+
+* ``grad_penalty``: ``lambda * E (||grad D(x_mix)|| - 1)^2`` on inputs mixed between an expert
+  and a policy pair (observation, action and absorbing flags; Gulrajani et al. 2017, as DAC uses
+  it), so that the discriminator cannot become a step that tells the policy nothing about which
+  way to move;
+* ``bc_init``: the policy starts from behavioural cloning on the same demonstrations
+  (:mod:`pipeline.usv.algorithms.bc`, ``usv.bc`` settings) instead of from random weights, so
+  that GAIL's adversarial phase starts near the expert (e.g. Jena et al. 2020).
 """
 
 from __future__ import annotations
@@ -59,7 +71,8 @@ ABSORBING: tuple[str, ...] = get_args(Absorbing)
 @dataclasses.dataclass(frozen=True)
 class GAILConfig:
     """GAIL hyperparameters (the policy step uses :class:`pipeline.usv.algorithms.trpo.TRPOConfig`)."""
-    RANGES: ClassVar[dict[str, str]] = {"d_lr": ">0", "d_epochs": ">=1", "d_batch": ">=1", "logit_clip": ">0"}
+    RANGES: ClassVar[dict[str, str]] = {"d_lr": ">0", "d_epochs": ">=1", "d_batch": ">=1", "logit_clip": ">0",
+                                        "grad_penalty": ">=0", "bc_init": ">=0"}
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
 
     reward_form: RewardForm = "positive"  # see the module docstring
@@ -68,6 +81,8 @@ class GAILConfig:
     d_batch: int = 256  # policy (and as many expert) pairs per discriminator minibatch
     absorbing: Absorbing = "single"  # absorbing states: single | outcome | none (module docstring)
     logit_clip: float = 5.0  # |logit| bound for rewards
+    grad_penalty: float = 0.0  # weight of the gradient penalty on the discriminator (0: none; module docstring)
+    bc_init: int = 500  # behavioural-cloning updates (usv.bc) of the policy before the first GAIL iteration (0: none)
 
     def __post_init__(self) -> None:
         if self.reward_form not in REWARD_FORMS:
@@ -138,6 +153,10 @@ def train_discriminator(disc: Discriminator, opt: torch.optim.Optimizer, expert:
             logit_e = disc(expert.obs[e_idx], expert.act[e_idx], expert.flags[e_idx])
             loss = (F.binary_cross_entropy_with_logits(logit_e, torch.ones_like(logit_e))
                     + F.binary_cross_entropy_with_logits(logit_p, torch.zeros_like(logit_p)))
+            if cfg.grad_penalty > 0:
+                loss = loss + cfg.grad_penalty * gradient_penalty(
+                    disc, (expert.obs[e_idx], expert.act[e_idx], expert.flags[e_idx]),
+                    (p_obs[idx], p_act[idx], p_flag[idx]), gen)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -146,6 +165,19 @@ def train_discriminator(disc: Discriminator, opt: torch.optim.Optimizer, expert:
             stats["d_policy"] += float(torch.sigmoid(logit_p.detach()).mean())
             count += 1
     return {k: v / max(count, 1) for k, v in stats.items()}
+
+
+def gradient_penalty(disc: Discriminator, expert: tuple[torch.Tensor, ...], policy: tuple[torch.Tensor, ...],
+                     gen: torch.Generator) -> torch.Tensor:
+    """``E (||grad D(x_mix)|| - 1)^2`` over the inputs ``x_mix = a x_expert + (1 - a) x_policy``,
+    ``a ~ U(0, 1)`` per pair, the gradient taken with respect to every input (observation, action
+    and absorbing flags together)."""
+    a = torch.rand(len(expert[0]), 1, generator=gen)
+    mix = [(a.view(-1, *([1] * (e.dim() - 1))) * e + (1 - a.view(-1, *([1] * (e.dim() - 1)))) * p)
+           .requires_grad_(True) for e, p in zip(expert, policy)]
+    grads = torch.autograd.grad(disc(*mix).sum(), mix, create_graph=True, allow_unused=True)
+    norm = torch.sqrt(sum((g.reshape(len(g), -1) ** 2).sum(1) for g in grads if g is not None) + 1e-12)
+    return ((norm - 1.0) ** 2).mean()
 
 
 def gail_rewards(disc: Discriminator, ro: trpo.Rollout, cfg: GAILConfig, gamma: float):

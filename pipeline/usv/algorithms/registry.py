@@ -31,6 +31,8 @@ class TrainingRun:
     bc: bc.BCConfig
     total_steps: int
     generator: torch.Generator
+    started: Callable[[], None] = lambda: None
+    """called once the policy is initialised, before the first update (a learning curve's first point)"""
 
 
 @dataclass(frozen=True)
@@ -44,12 +46,16 @@ class Method:
 def _learn_trpo(run: TrainingRun, progress=None) -> list[dict]:
     r = run.reward
     r_goal, r_fail = (r.r_max, r.r_min) if r.absorbing else (0.0, 0.0)
+    run.started()
     return trpo.learn(run.actor, run.critic, run.venv, run.trpo, run.total_steps, run.generator, r_goal, r_fail,
                       progress)
 
 
 def _learn_gail(run: TrainingRun, progress=None) -> list[dict]:
     d = run.demonstrations
+    if run.gail.bc_init:  # the policy starts from cloning the same demonstrations (gail module docstring)
+        bc.learn(run.actor, d.obs, d.actions, run.action_type, run.bc, run.gail.bc_init, run.generator)
+    run.started()
     expert = gail.ExpertSet(d.obs, d.actions, d.ends, run.action_type, run.gail.absorbing)
     return gail.learn(run.actor, run.critic, run.discriminator, run.venv, expert, run.trpo, run.gail,
                       run.total_steps, run.generator, progress)
@@ -57,6 +63,7 @@ def _learn_gail(run: TrainingRun, progress=None) -> list[dict]:
 
 def _learn_bc(run: TrainingRun, progress=None) -> list[dict]:
     d = run.demonstrations
+    run.started()
     return bc.learn(run.actor, d.obs, d.actions, run.action_type, run.bc, run.total_steps, run.generator, progress)
 
 
