@@ -385,10 +385,12 @@ def curves_markdown(rows: list[dict[str, Any]]) -> list[str]:
              f"seeds; `reports/usv/curves.png` draws every seed. Flattens at: the first budget from which the mean "
              f"stays within {FLAT_WITHIN * 100:.0f} points of its last value. Budgets are environment steps (BC: "
              "minibatch updates; GAIL's count starts after any behavioural-cloning initialisation).", "",
-             "| setup | method | budget | at 0 % | best % (at) | last % | flattens at |", "|---|---|---|---|---|---|---|"]
+             "| setup | method | budget | % at 0 | best % (at) | last % | flattens at |", "|---|---|---|---|---|---|---|"]
     for r in rows:
+        flat = (f"{r['flattens_at']:,}" if r["flattens_at"] < r["budget"]
+                else "not within the budget (the last point moved)")
         lines.append(f"| {r['setup']} | {r['label']} | {r['budget']:,} | {r['start'] * 100:.1f} | "
-                     f"{r['best'] * 100:.1f} ({r['best_at']:,}) | {r['last'] * 100:.1f} | {r['flattens_at']:,} |")
+                     f"{r['best'] * 100:.1f} ({r['best_at']:,}) | {r['last'] * 100:.1f} | {flat} |")
     return lines
 
 

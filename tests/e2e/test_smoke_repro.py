@@ -56,13 +56,14 @@ def _dvc(repo: Path, *args: str) -> str:
 
 
 # The graph CI runs: the smoke profile with one DAgger schedule of three (the one the plots draw), two USV setups of four
-# (both action types, both observation kinds) and two ablations of seven. Every kind of stage
+# (both action types, both observation kinds) and two ablations of nine. Every kind of stage
 # still runs, in about half the time of the whole smoke graph; each schedule, setup and ablation
 # has its own unit tests.
 SMOKE = ("profile=smoke", "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,dagger1]",
          "usv.setups=[gaussian_positional,categorical_radar]",
          *(f"~usv.ablations.variants.{v}" for v in ("gail_no_absorbing", "gail_demo_gap", "trpo_unnormalised",
-                                                    "trpo_no_absorbing", "gail_inertia_current")))
+                                                    "trpo_no_absorbing", "gail_inertia_current",
+                                                    "gail_from_scratch", "gail_grad_penalty")))
 SCHEDULES = {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1"}  # dvc.yaml's overlays draw these
 SETUPS = ("gaussian_positional", "categorical_radar")
 
