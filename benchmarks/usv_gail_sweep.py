@@ -29,6 +29,9 @@ VARIANTS = {  # name: (method, changes merged into the usv section)
     "bc_init": ("gail", {"gail": {"bc_init": 500, "grad_penalty": 0.0}}),
     "grad_penalty": ("gail", {"gail": {"bc_init": 0, "grad_penalty": 10.0}}),
     "bc_init_grad_penalty": ("gail", {"gail": {"bc_init": 500, "grad_penalty": 10.0}}),
+    "bc_init_2000": ("gail", {"gail": {"bc_init": 2000, "grad_penalty": 0.0}}),  # BC's own budget first
+    "bc_init_d_epochs_5": ("gail", {"gail": {"bc_init": 500, "grad_penalty": 0.0, "d_epochs": 5}}),
+    "bc_init_logit_reward": ("gail", {"gail": {"bc_init": 500, "grad_penalty": 0.0, "reward_form": "logit"}}),
     "trpo": ("trpo", {}),
 }
 

@@ -319,9 +319,11 @@ def test_usv_report_holds_numbers(smoke_repo):
         for method in ("IL", "RL", "BC"):
             m = metrics[f"{setup}_{method}"]
             assert 0.0 <= m["ci_low"] <= m["success"] <= m["ci_high"] <= 100.0
-    table = (repo / "reports/usv/table.md").read_text()
-    assert sum(line.startswith(("| gaussian", "| categorical")) for line in table.splitlines()) == 3 * len(SETUPS)
+    table, curves = (repo / "reports/usv/table.md").read_text().split("## Learning curves")
+    rows = lambda text: sum(line.startswith(("| gaussian", "| categorical")) for line in text.splitlines())  # noqa: E731
+    assert rows(table) == rows(curves) == 3 * len(SETUPS)  # the results, and one learning curve per row
     assert (repo / "reports/usv/paths.png").stat().st_size > 5000
+    assert (repo / "reports/usv/curves.png").stat().st_size > 5000
 
 
 def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
