@@ -16,8 +16,10 @@ from pathlib import Path
 
 # A key or column that says how the run went, not what it computed: a clock reading, a rate per
 # second, or whether training resumed from a checkpoint (phases.json records it, so a reader of a
-# committed run knows it was interrupted).
-HOW_IT_RAN = re.compile(r"(seconds|wall|timestamp|elapsed|per_s(ec)?$|_s$|fps|per_second|/s\b|minutes|^resumed$)", re.I)
+# committed run knows it was interrupted). A table column in seconds says so in its header:
+# "build (s)".
+HOW_IT_RAN = re.compile(r"(seconds|wall|timestamp|elapsed|per_s(ec)?$|_s$|fps|per_second|/s\b|minutes|^resumed$"
+                        r"|\(s\)\s*$)", re.I)
 # Figures drawn against the clock: evaluation against training seconds (its data is compared
 # through the CSV beside it, seconds masked).
 CLOCK_FILES = re.compile(r"learning_curves\.png$")
