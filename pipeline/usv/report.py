@@ -344,17 +344,16 @@ def curves(evaluation: dict[str, Any], setup: str, method: str, start_set: str =
     ``start_set``; empty arrays where the runs recorded none (or not at the same budgets)."""
     recs = sorted((r for r in evaluation["runs"] if r["setup"] == setup and r["method"] == method),
                   key=lambda r: r["seed"])
-    curves_ = [r.get("curve") or [] for r in recs]
-    if not curves_ or not all(curves_) or len({tuple(p["steps"] for p in c) for c in curves_}) != 1:
+    per_seed = [r.get("curve") or [] for r in recs]
+    if not per_seed or not all(per_seed) or len({tuple(p["steps"] for p in c) for c in per_seed}) != 1:
         return np.zeros(0), np.zeros((0, 0))
-    return (np.array([p["steps"] for p in curves_[0]]),
-            np.array([[p[start_set] for p in c] for c in curves_], dtype=np.float64))
+    return (np.array([p["steps"] for p in per_seed[0]]),
+            np.array([[p[start_set] for p in c] for c in per_seed], dtype=np.float64))
 
 
-def flattens_at(steps: np.ndarray, mean: np.ndarray, within: float = FLAT_WITHIN) -> int | None:
-    """The first budget from which the mean curve stays within ``within`` of its last value."""
-    if len(steps) == 0:
-        return None
+def flattens_at(steps: np.ndarray, mean: np.ndarray, within: float = FLAT_WITHIN) -> int:
+    """The first budget from which the mean curve (at least one point) stays within ``within`` of
+    its last value."""
     off = np.abs(mean - mean[-1]) > within + 1e-12
     later = np.flatnonzero(off)
     return int(steps[later[-1] + 1]) if later.size else int(steps[0])

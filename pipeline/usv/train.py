@@ -22,9 +22,6 @@ from pipeline.usv.evaluate import evaluate_policy, validation_scenario
 from pipeline.usv.expert import Demonstrations, collect_demonstrations
 from pipeline.usv.policy import Actor, Critic, Discriminator
 
-CURVE_SETS = ("validation", "extended")  # the start sets a learning curve measures
-
-
 class LearningCurve:
     """First-pass success of the policy being trained, measured on fixed start sets (deterministic
     actions) at ``points`` evenly spaced budgets and before the first update (:meth:`start`): what shows whether a

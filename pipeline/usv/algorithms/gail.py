@@ -173,8 +173,10 @@ def gradient_penalty(disc: Discriminator, expert: tuple[torch.Tensor, ...], poli
     ``a ~ U(0, 1)`` per pair, the gradient taken with respect to every input (observation, action
     and absorbing flags together)."""
     a = torch.rand(len(expert[0]), 1, generator=gen)
-    mix = [(a.view(-1, *([1] * (e.dim() - 1))) * e + (1 - a.view(-1, *([1] * (e.dim() - 1)))) * p)
-           .requires_grad_(True) for e, p in zip(expert, policy)]
+    mix = []
+    for e, p in zip(expert, policy):
+        w = a.view(-1, *([1] * (e.dim() - 1)))  # one weight per pair, whatever the input's shape
+        mix.append((w * e + (1 - w) * p).requires_grad_(True))
     grads = torch.autograd.grad(disc(*mix).sum(), mix, create_graph=True, allow_unused=True)
     norm = torch.sqrt(sum((g.reshape(len(g), -1) ** 2).sum(1) for g in grads if g is not None) + 1e-12)
     return ((norm - 1.0) ** 2).mean()
