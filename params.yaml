@@ -16,6 +16,7 @@ scenes:
     - 224
     fov_deg: 90.0
     cam_height: 1.5
+    wall_panels: false
 encoder:
   name: efficientnet_lite0
   batch_size: 64

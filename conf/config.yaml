@@ -30,8 +30,8 @@ splits:
   seed: 2017
   num_eval_targets: 5        # unseen targets per scene (the study: 5)
   num_starts: 100            # random start states per evaluation target (the study: 100)
-  # Training targets per scene, drawn from the states that are not evaluation targets;
-  # null means every such state. Zhu et al. trained 5 per scene (the study does not say); with 20
+  # Training targets per scene, drawn from the states that are not evaluation targets: a whole
+  # number, a fraction in (0, 1) of those states (scenes differ in size), or null: every such state. Zhu et al. trained 5 per scene (the study does not say); with 20
   # the default DRL budget did not learn the large scenes (benchmarks/drl_sweep.md).
   num_train_targets: 5
   # A cosine (e.g. 0.999): no state whose features are that close to another state's is drawn as

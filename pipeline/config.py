@@ -79,7 +79,7 @@ SECTION_RANGES = {
     "train.seeds": ">=0", "train.datasets_seed": ">=0",
     "experts.all_pairs_max_states": ">=0",
     "splits.seed": ">=0", "splits.num_eval_targets": ">=1", "splits.num_starts": ">=1",
-    "splits.num_train_targets": ">=1", "splits.exclude_lookalikes": "(0,1]", "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
+    "splits.num_train_targets": ">0", "splits.exclude_lookalikes": "(0,1]", "evaluation.seed": ">=0", "evaluation.max_steps": ">=1",
     "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1",
     "generalisation.starts_per_target": ">=1", "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1",
     "generalisation.traces_per_scene": ">=0",
@@ -90,6 +90,9 @@ SECTION_RANGES = {
     "usv.evaluate.*.goal_offset": ">=0", "usv.report.ci_level": "(0,1)",
 }
 
+
+# Whole-number keys that also take a fraction in (0, 1): a share of the scene's states.
+FRACTIONAL = ("splits.num_train_targets",)
 
 # Keys whose documented value null means something (the other numbers must be numbers).
 NULLABLE = ("splits.num_train_targets",  # null: every state that is not an evaluation target
@@ -147,6 +150,8 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
     if reference is None:  # a null default accepts anything
         return []
     if params is None and key in NULLABLE:
+        return []
+    if key in FRACTIONAL and isinstance(params, float) and 0 < params < 1:
         return []
     if isinstance(reference, bool):
         ok = isinstance(params, bool)

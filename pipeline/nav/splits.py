@@ -50,13 +50,14 @@ def make_split(
     seed: int,
     num_eval_targets: int = 5,
     num_starts: int = 100,
-    num_train_targets: int | None = 20,
+    num_train_targets: int | float | None = 20,
     not_eval: Iterable[int] = (),
 ) -> Split:
     """Draw evaluation targets (each reachable from at least one other state and not in
     ``not_eval``, e.g. the states with a look-alike), ``num_starts`` start states per evaluation
     target from which it is reachable (without replacement when there are enough, else with), and
-    training targets from the remaining states. An empty ``not_eval`` draws what it always drew."""
+    training targets from the remaining states (``num_train_targets``: see
+    :func:`train_target_count`). An empty ``not_eval`` draws what it always drew."""
     n = graph.shape[0]
     if num_eval_targets < 1 or num_starts < 1:
         raise ValueError("splits.num_eval_targets and splits.num_starts must be at least 1")
@@ -83,14 +84,7 @@ def make_split(
             f"{f' ({len(skip)} excluded)' if skip else ''}; splits.num_eval_targets = {num_eval_targets}"
         )
     rest = np.array([s for s in order if int(s) not in set(eval_targets)], dtype=np.int64)
-    if num_train_targets is None:
-        train = rest
-    else:
-        if not 1 <= num_train_targets <= rest.size:
-            raise ValueError(
-                f"scene {scene}: splits.num_train_targets = {num_train_targets}; expected 1..{rest.size} or null"
-            )
-        train = rest[:num_train_targets]
+    train = rest[:train_target_count(num_train_targets, rest.size, scene)]
     return Split(
         scene=scene,
         seed=int(seed),
@@ -98,3 +92,18 @@ def make_split(
         eval_targets=eval_targets,
         eval_starts=starts,
     )
+
+
+def train_target_count(num_train_targets: int | float | None, available: int, scene: str = "") -> int:
+    """How many of ``available`` states train: ``None`` every one, a fraction in (0, 1) that share
+    (rounded, at least 1; for scenes of different sizes), a whole number that many."""
+    where = f"scene {scene}: " if scene else ""
+    if num_train_targets is None:
+        return available
+    value = float(num_train_targets)
+    if 0 < value < 1:
+        return max(1, round(value * available))
+    if value.is_integer() and 1 <= value <= available:
+        return int(value)
+    raise ValueError(f"{where}splits.num_train_targets = {num_train_targets}; expected a whole number "
+                     f"1..{available}, a fraction in (0, 1) or null (every such state)")

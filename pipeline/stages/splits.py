@@ -30,7 +30,7 @@ def run(scene_path: Path, cfg: Mapping[str, Any], out: Path) -> Split:
         seed=derive_seed(int(cfg["seed"]), scene.name),
         num_eval_targets=int(cfg["num_eval_targets"]),
         num_starts=int(cfg["num_starts"]),
-        num_train_targets=None if cfg["num_train_targets"] is None else int(cfg["num_train_targets"]),
+        num_train_targets=cfg["num_train_targets"],
         not_eval=not_eval,
     )
     write_json(out, split.to_dict())

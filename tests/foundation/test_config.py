@@ -198,6 +198,17 @@ def test_num_train_targets_null_means_every_other_state(tmp_path):
     assert yaml.safe_load((tmp_path / "p.yaml").read_text())["splits"]["num_train_targets"] is None
 
 
+def test_num_train_targets_takes_a_fraction_and_refuses_other_non_whole_numbers(tmp_path, capsys):
+    from pipeline.config import main
+
+    assert main(["--out", str(tmp_path / "p.yaml"), "splits.num_train_targets=0.25"]) == 0
+    assert yaml.safe_load((tmp_path / "p.yaml").read_text())["splits"]["num_train_targets"] == 0.25
+    for bad in ("2.5", "0", "-3"):
+        out = tmp_path / f"bad{bad}.yaml"
+        assert main(["--out", str(out), f"splits.num_train_targets={bad}"]) == 2, bad
+        assert "splits.num_train_targets" in capsys.readouterr().err and not out.exists()
+
+
 def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):
     from pipeline.config import main
 

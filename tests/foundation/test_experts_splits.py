@@ -88,7 +88,24 @@ def test_split_all_remaining_targets(scene):
     assert len(s.train_targets) == scene.num_states - 3
 
 
+def test_a_fractional_split_trains_that_share_of_the_other_states(scene):
+    rest = scene.num_states - 3
+    half = make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=0.5)
+    assert len(half.train_targets) == round(0.5 * rest)
+    # the share is the head of the same draw as a whole number
+    count = make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4,
+                       num_train_targets=round(0.5 * rest))
+    assert half.train_targets == count.train_targets and half.eval_targets == count.eval_targets
+    tiny = make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=1e-9)
+    assert len(tiny.train_targets) == 1
+    assert len(make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4,
+                          num_train_targets=4.0).train_targets) == 4
+
+
 def test_split_bad_counts(scene):
+    for bad in (2.5, 0, -1, 1.0 * 10_000):
+        with pytest.raises(ValueError, match="num_train_targets"):
+            make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=bad)
     with pytest.raises(ValueError, match="num_train_targets"):
         make_split(scene.graph, scene="g", seed=1, num_eval_targets=3, num_starts=4, num_train_targets=10_000)
     with pytest.raises(ValueError, match="overlap"):

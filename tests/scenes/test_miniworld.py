@@ -103,6 +103,45 @@ def test_deterministic_per_seed(tiny):
     assert again.attrs["layout_json"] == tiny.attrs["layout_json"]
 
 
+def _pixel_twins(observation: np.ndarray) -> int:
+    """States whose image equals another state's, pixel for pixel."""
+    flat = observation.reshape(len(observation), -1)
+    _, inverse, counts = np.unique(flat, axis=0, return_inverse=True, return_counts=True)
+    return int((counts[inverse.ravel()] > 1).sum())
+
+
+def test_wall_panels_remove_a_default_scenes_pixel_twins_and_keep_its_states():
+    spec, seed = ms.SCENE_SPECS["bathroom_02"], 7
+    plain = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, name="bathroom_02")
+    panelled = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, wall_panels=True, name="bathroom_02")
+    # facing a wall whose texture repeats every metre: identical pictures a period apart
+    assert _pixel_twins(plain.observation) >= 10
+    assert _pixel_twins(panelled.observation) == 0
+    # the same rooms, furniture, states and moves: only the views change
+    assert plain.attrs["layout_json"] == panelled.attrs["layout_json"]
+    assert np.array_equal(plain.graph, panelled.graph) and np.array_equal(plain.rotation, panelled.rotation)
+    assert "wall_panels" not in plain.attrs
+    assert panelled.attrs["wall_panels"] == len(panelled.layout.wall_segments)
+    again = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, wall_panels=True, name="bathroom_02")
+    assert np.array_equal(again.observation, panelled.observation)
+
+
+def test_panel_textures_never_repeat_a_view_wide_window():
+    lay = ms.build_layout(ms.SCENE_SPECS["living_room_03"], np.random.default_rng(0))
+    panels = ms.panel_textures(lay.wall_segments, np.random.default_rng(0))
+    assert len(panels) == len(lay.wall_segments)
+    for img, seg in zip(panels, lay.wall_segments):
+        length = float(np.linalg.norm(seg[1] - seg[0]))
+        assert img.dtype == np.uint8 and img.shape == (round((ms.PANEL_TOP - ms.PANEL_BOTTOM) * ms.PANEL_PX_PER_M),
+                                                       round(length * ms.PANEL_PX_PER_M), 3)
+    # every 0.5 m window (what a 90-degree view spans from 0.25 m), at 1/8 m steps, along every wall
+    width, step = ms.PANEL_PX_PER_M // 2, ms.PANEL_PX_PER_M // 8
+    windows = [img[img.shape[0] // 2, x:x + width].tobytes()
+               for img in panels for x in range(0, img.shape[1] - width + 1, step)]
+    assert len(windows) > 200 and len(set(windows)) == len(windows)
+    assert not np.array_equal(panels[0], ms.panel_textures(lay.wall_segments, np.random.default_rng(1))[0])
+
+
 def test_layout_depends_on_seed_and_default_sizes():
     a = ms.build_layout(ms.SCENE_SPECS["bedroom_04"], np.random.default_rng(0))
     b = ms.build_layout(ms.SCENE_SPECS["bedroom_04"], np.random.default_rng(1))

@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.common.seeding import derive_seed
 from pipeline.scenes.graph import is_connected
 
 CELL = 0.5  # metres per grid cell (the THOR grid)
@@ -522,6 +523,49 @@ def _portrait_names() -> list[str]:
     return sorted(f[:-4] for f in os.listdir(folder) if f.endswith(".png"))
 
 
+# ------------------------------------------------------------------------------ wall panels
+
+#: The band of every wall a panel covers (metres above the floor): it holds the whole view of an
+#: agent facing the wall from 0.25 m (1.25-1.75 m at 90 degrees, camera at 1.5 m).
+PANEL_BOTTOM, PANEL_TOP = 0.8, 2.2
+PANEL_PX_PER_M = 128
+PANEL_STRIPE_M = (0.04, 0.3)  # stripe widths are drawn uniformly from this range
+
+
+def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator) -> list[np.ndarray]:
+    """One painted panel per wall segment: (H, W, 3) uint8, vertical stripes of random widths
+    and colours with a thin dark joint between them, as long as the segment.
+
+    MiniWorld's wall textures repeat every metre, so an agent facing a wall from 0.25 m sees the
+    same picture at every cell a period apart (measured: 8-14 % of each default scene's states had
+    a pixel-identical twin). A stripe sequence drawn afresh along every wall never repeats, so each
+    window of it is one place.
+    """
+    h = int(round((PANEL_TOP - PANEL_BOTTOM) * PANEL_PX_PER_M))
+    out = []
+    for seg in np.asarray(wall_segments, dtype=np.float64).reshape(-1, 2, 2):
+        w = max(int(round(float(np.linalg.norm(seg[1] - seg[0])) * PANEL_PX_PER_M)), 1)
+        row = np.empty((w, 3), dtype=np.float64)
+        x = 0
+        while x < w:
+            width = int(round(rng.uniform(*PANEL_STRIPE_M) * PANEL_PX_PER_M))
+            hue, sat, val = rng.uniform(0, 1), rng.uniform(0.2, 0.7), rng.uniform(0.35, 0.95)
+            row[x:x + width] = _hsv_to_rgb(hue, sat, val)
+            row[x:x + 2] *= 0.3  # the joint
+            x += width
+        img = np.repeat(row[None], h, axis=0)
+        img[:3] *= 0.3  # top and bottom rails
+        img[-3:] *= 0.3
+        out.append(np.clip(np.round(img * 255), 0, 255).astype(np.uint8))
+    return out
+
+
+def _hsv_to_rgb(h: float, s: float, v: float) -> np.ndarray:
+    import colorsys
+
+    return np.asarray(colorsys.hsv_to_rgb(h, s, v), dtype=np.float64)
+
+
 # -------------------------------------------------------------------------- free cells, graph
 
 
@@ -630,8 +674,10 @@ class RenderedScene:
         return int(self.graph.shape[0])
 
 
-def _make_env(layout: Layout, textures: list[tuple[str, str, str]], image_size: tuple[int, int]):
-    """One MiniWorld environment showing ``layout`` (``textures``: wall, floor, ceiling per room);
+def _make_env(layout: Layout, textures: list[tuple[str, str, str]], image_size: tuple[int, int],
+              panels: list[np.ndarray] | None = None):
+    """One MiniWorld environment showing ``layout`` (``textures``: wall, floor, ceiling per room;
+    ``panels``: one painted image per wall segment, see :func:`panel_textures`, or none);
     imports pyglet/miniworld lazily."""
     _ensure_headless()
     from miniworld.entity import Box, ImageFrame, MeshEnt
@@ -663,6 +709,15 @@ def _make_env(layout: Layout, textures: list[tuple[str, str, str]], image_size: 
             self.pos, self.dir, self.radius = pos, dir, 0
             self.width, self.depth = width, 0.04
             self.height = (float(self.tex.height) / self.tex.width) * width
+
+    class _Panel(ImageFrame):
+        """A painted band flat on a wall, 1 cm deep (pictures, 4 cm deep, hang in front of it)."""
+
+        def __init__(self, pos, dir, image, width, height):
+            rgba = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)], axis=2)
+            self.tex = Texture(_gl_texture(rgba), "wall_panel")
+            self.pos, self.dir, self.radius = pos, dir, 0
+            self.width, self.depth, self.height = width, 0.01, height
 
     def _mesh(name: str, x: float, y: float, base: float, dir_deg: float, max_w: float, max_d: float,
               height: float) -> MeshEnt:
@@ -709,6 +764,13 @@ def _make_env(layout: Layout, textures: list[tuple[str, str, str]], image_size: 
                 self.entities.append(ent)
                 for name, x, y, dd in o.on_top:
                     self.entities.append(_mesh(name, x, y, top, dd, 0.35, 0.35, 0.3))
+            for seg, image in zip(lay.wall_segments, panels or []):
+                (ax, ay), (bx, by) = seg
+                length = math.hypot(bx - ax, by - ay)
+                # inward normal: the segments run counter-clockwise around their room
+                n = math.atan2(bx - ax, -(by - ay))
+                pos = np.array([(ax + bx) / 2, (PANEL_BOTTOM + PANEL_TOP) / 2, -(ay + by) / 2])
+                self.entities.append(_Panel(pos, n, image, max(length - 0.02, 0.01), PANEL_TOP - PANEL_BOTTOM))
             for p in lay.pictures:
                 path = get_file_path("textures", os.path.join("portraits", p.texture), "png")
                 # ImageFrame faces local +x; MiniWorld's angle d maps +x to (cos d, -sin d) in (x, z),
@@ -746,36 +808,43 @@ def _install_fast_texture_loader() -> None:
     global _FAST_LOAD_INSTALLED
     if _FAST_LOAD_INSTALLED:
         return
-    from ctypes import POINTER, byref
-
     from miniworld.opengl import Texture
     from PIL import Image
+
+    def load(cls, tex_path):
+        img = Image.open(tex_path).convert("RGBA")
+        return _gl_texture(np.asarray(img))
+
+    Texture.load = classmethod(load)
+    _FAST_LOAD_INSTALLED = True
+
+
+def _gl_texture(rgba: np.ndarray):
+    """Upload an (H, W, 4) uint8 image (top row first) as a mipmapped OpenGL texture; returns a
+    handle that MiniWorld's ``Texture`` wraps."""
+    from ctypes import POINTER, byref
+
     from pyglet import gl
 
     class _Tex:
         def __init__(self, tex_id, width, height):
             self.target, self.id, self.width, self.height = gl.GL_TEXTURE_2D, tex_id, width, height
 
-    def load(cls, tex_path):
-        img = Image.open(tex_path).convert("RGBA")
-        data = np.ascontiguousarray(np.asarray(img)[::-1])
-        h, w = data.shape[:2]
-        tid = gl.GLuint(0)
-        gl.glGenTextures(1, byref(tid))
-        gl.glEnable(gl.GL_TEXTURE_2D)
-        gl.glBindTexture(gl.GL_TEXTURE_2D, tid.value)
-        gl.glPixelStorei(gl.GL_UNPACK_ALIGNMENT, 1)
-        gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB, w, h, 0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
-                        data.ctypes.data_as(POINTER(gl.GLubyte)))
-        gl.glHint(gl.GL_GENERATE_MIPMAP_HINT, gl.GL_NICEST)
-        gl.glGenerateMipmap(gl.GL_TEXTURE_2D)
-        gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR)
-        gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MIN_FILTER, gl.GL_LINEAR_MIPMAP_LINEAR)
-        gl.glBindTexture(gl.GL_TEXTURE_2D, 0)
-        return _Tex(tid.value, w, h)
-
-    Texture.load = classmethod(load)
-    _FAST_LOAD_INSTALLED = True
+    data = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8)[::-1])
+    h, w = data.shape[:2]
+    tid = gl.GLuint(0)
+    gl.glGenTextures(1, byref(tid))
+    gl.glEnable(gl.GL_TEXTURE_2D)
+    gl.glBindTexture(gl.GL_TEXTURE_2D, tid.value)
+    gl.glPixelStorei(gl.GL_UNPACK_ALIGNMENT, 1)
+    gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB, w, h, 0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
+                    data.ctypes.data_as(POINTER(gl.GLubyte)))
+    gl.glHint(gl.GL_GENERATE_MIPMAP_HINT, gl.GL_NICEST)
+    gl.glGenerateMipmap(gl.GL_TEXTURE_2D)
+    gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR)
+    gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MIN_FILTER, gl.GL_LINEAR_MIPMAP_LINEAR)
+    gl.glBindTexture(gl.GL_TEXTURE_2D, 0)
+    return _Tex(tid.value, w, h)
 
 
 def _configure_camera(env, fov_deg: float, cam_height: float) -> None:
@@ -808,12 +877,15 @@ def enumerate_scene(
     image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE,
     fov_deg: float = DEFAULT_FOV_DEG,
     cam_height: float = DEFAULT_CAM_HEIGHT,
+    wall_panels: bool = False,
     name: str = "",
     progress: bool = False,
 ) -> RenderedScene:
     """Build ``spec``'s layout from ``numpy.random.default_rng(seed)`` and render every state.
 
-    ``image_size`` is (H, W). Returns observation, location, rotation, graph, the layout and
+    ``image_size`` is (H, W). ``wall_panels`` paints a non-repeating band along every wall
+    (:func:`panel_textures`, from a generator of its own, so the layout and the states are the
+    same either way). Returns observation, location, rotation, graph, the layout and
     attrs (str/int/float only, ready for HDF5) naming the source, seed, room and camera.
     """
     if fov_deg <= 0 or fov_deg >= 180:
@@ -826,8 +898,11 @@ def enumerate_scene(
     layout.free_cells = cells
     location, rotation, graph = build_graph(cells, layout.wall_segments)
 
+    panels = (panel_textures(layout.wall_segments, np.random.default_rng(derive_seed(seed, "wall_panels")))
+              if wall_panels else None)
+
     t0 = time.perf_counter()
-    env = _make_env(layout, [(r.wall_tex, r.floor_tex, r.ceil_tex) for r in spec.rooms], image_size)
+    env = _make_env(layout, [(r.wall_tex, r.floor_tex, r.ceil_tex) for r in spec.rooms], image_size, panels)
     try:
         _configure_camera(env, fov_deg, cam_height)
         observation = render_views(env, location, rotation, progress=progress)
@@ -864,6 +939,8 @@ def enumerate_scene(
         "heading_convention": "degrees counter-clockwise from +x; turn right = -90, turn left = +90",
         "layout_json": layout.to_json(),
     }
+    if panels is not None:
+        attrs["wall_panels"] = len(panels)
     return RenderedScene(observation, location, rotation, graph, attrs, layout, seconds)
 
 

@@ -85,6 +85,7 @@ def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str,
         image_size=tuple(int(v) for v in m["image_size"]),
         fov_deg=float(m["fov_deg"]),
         cam_height=float(m["cam_height"]),
+        wall_panels=bool(m.get("wall_panels", False)),
         progress=progress,
     )
     attrs = {**dict(rendered.attrs), "source": "miniworld"}
