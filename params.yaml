@@ -50,6 +50,7 @@ train:
     starts_per_target: 10
     max_steps: 500
     seed: 0
+    max_train_targets: 20
   env:
     goal_reward: 10.0
     step_reward: -0.01

@@ -22,6 +22,7 @@ monitor:                              # the network measured during training (pi
   starts_per_target: 10               # fixed starts per training target and per unseen evaluation target
   max_steps: 500                      # probe episode cap (the evaluation's is 10,000)
   seed: 0
+  max_train_targets: 20               # training targets per scene probed (a fixed draw when there are more): probing all 627 cost minutes per point
 env:
   goal_reward: 10.0                   # original
   step_reward: -0.01                  # original

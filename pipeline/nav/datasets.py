@@ -63,6 +63,11 @@ class BCDataset:
         keep = np.isin(self.form, [FORMS.index(f) for f in forms])
         return BCDataset(self.scene, self.history[keep], self.target[keep], self.optimal[keep], self.form[keep])
 
+    def select_targets(self, targets: np.ndarray) -> "BCDataset":
+        """The samples whose target is one of ``targets``, in their order."""
+        keep = np.isin(self.target, np.asarray(targets))
+        return BCDataset(self.scene, self.history[keep], self.target[keep], self.optimal[keep], self.form[keep])
+
 
 def _choose_predecessor(graph: np.ndarray, dist: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """``pred[t, s]``: one random state p with an optimal action leading to s (d(p) = d(s) + 1), or -1."""

@@ -23,6 +23,7 @@ from typing import ClassVar, Sequence
 import numpy as np
 import torch
 
+from pipeline.common.seeding import derive_seed
 from pipeline.nav.algorithms.bc import optimal_action_rate
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
@@ -32,7 +33,8 @@ from pipeline.nav.model import SiameseActorCritic
 
 @dataclass(frozen=True)
 class MonitorConfig:
-    RANGES: ClassVar[dict[str, str]] = {"points": ">=0", "starts_per_target": ">=1", "max_steps": ">=1", "seed": ">=0"}
+    RANGES: ClassVar[dict[str, str]] = {"points": ">=0", "starts_per_target": ">=1", "max_steps": ">=1", "seed": ">=0",
+                                        "max_train_targets": ">=1"}
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
     points: int = 10
     """measurements per training phase, evenly spaced in its budget, plus one before training (0: off)"""
@@ -42,6 +44,10 @@ class MonitorConfig:
     """episode cap of the probes (the evaluation's is 10,000); a failure counts as this many steps"""
     seed: int = 0
     """seed of the probes' start states and action draws"""
+    max_train_targets: int = 20
+    """training targets per scene that the probes measure (episodes and BC accuracy): every one up to
+    this many, else a fixed draw of this many. With every state a training target, probing them all
+    cost 3.3 minutes per point against 12 s of training between points"""
 
 
 @dataclass(frozen=True)
@@ -101,18 +107,35 @@ def summarise(per_scene: dict[str, dict[str, float]]) -> dict[str, float]:
     return {k: float(np.mean([v[k] for v in per_scene.values()])) for k in keys}
 
 
-def training_target_probe(scenes: SceneSet, *, starts_per_target: int, max_steps: int, seed: int) -> QualityProbe:
-    """Episodes to every training target of every scene, from ``starts_per_target`` start states
-    drawn (seeded, with replacement) among the states that can reach it, like the training resets."""
+def monitored_targets(train_targets: np.ndarray, max_targets: int | None, seed: int, scene: str) -> np.ndarray:
+    """The positions in ``train_targets`` that the monitor probes: all of them when there are at
+    most ``max_targets`` (or it is None), else a fixed draw of that many (in order), seeded by
+    ``seed`` and the scene's name."""
+    n = len(train_targets)
+    if max_targets is None or n <= max_targets:
+        return np.arange(n)
+    rng = np.random.default_rng(derive_seed(seed, "monitored_targets", scene))
+    return np.sort(rng.choice(n, size=max_targets, replace=False))
+
+
+def training_target_probe(scenes: SceneSet, *, starts_per_target: int, max_steps: int, seed: int,
+                          max_targets: int | None = None) -> QualityProbe:
+    """Episodes to the training targets of every scene (:func:`monitored_targets` of them), from
+    ``starts_per_target`` start states drawn (seeded, with replacement) among the states that can
+    reach each, like the training resets. Starts are drawn for every training target, probed or
+    not, so a scene's episodes do not depend on how many targets the scenes before it probe."""
     rng = np.random.default_rng(seed)
     out = []
     for i, sc in enumerate(scenes.scenes):
         targets, starts, shortest = [], [], []
-        for t, row in zip(sc.train_targets, sc.train_dist):
+        keep = set(monitored_targets(sc.train_targets, max_targets, seed, sc.name).tolist())
+        for k, (t, row) in enumerate(zip(sc.train_targets, sc.train_dist)):
             valid = np.flatnonzero(row > 0)
             if valid.size == 0:
                 continue
             s = rng.choice(valid, size=starts_per_target, replace=True)
+            if k not in keep:
+                continue
             targets += [int(t)] * starts_per_target
             starts += s.tolist()
             shortest += row[s].tolist()

@@ -41,7 +41,8 @@ from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav.curves import plot_curves
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
 from pipeline.nav.env import NavScene, SceneSet
-from pipeline.nav.quality import AccuracyProbe, Monitor, ProbeScene, episodes_probe, training_target_probe
+from pipeline.nav.quality import (AccuracyProbe, Monitor, ProbeScene, episodes_probe, monitored_targets,
+                                  training_target_probe)
 from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
 from pipeline.nav.model import save_model
 from pipeline.nav.train import RunResult, run_schedule
@@ -90,12 +91,20 @@ def build_monitor(scenes: SceneSet, bc_data: Sequence, cfg: TrainConfig, splits_
         ds = build_bc_dataset(sc.name, sc.graph, table.targets, table.distance, table.optimal_actions,
                               np.asarray(split["eval_targets"], np.int64), np.random.default_rng(mc.seed))
         heldout.append(ds.select_forms(list(cfg.bc.forms)))
-    train_bc = tuple(by_name[n].select_forms(list(cfg.bc.forms)) if n in by_name else None for n in scenes.names)
+    train_bc = []
+    for sc in scenes.scenes:
+        if sc.name not in by_name:
+            train_bc.append(None)
+            continue
+        ds = by_name[sc.name].select_forms(list(cfg.bc.forms))
+        keep = monitored_targets(sc.train_targets, mc.max_train_targets, mc.seed, sc.name)
+        train_bc.append(ds if len(keep) == len(sc.train_targets) else ds.select_targets(np.asarray(sc.train_targets)[keep]))
     return Monitor(
         episodes={"train": training_target_probe(scenes, starts_per_target=mc.starts_per_target,
-                                                 max_steps=mc.max_steps, seed=mc.seed),
+                                                 max_steps=mc.max_steps, seed=mc.seed,
+                                                 max_targets=mc.max_train_targets),
                   "unseen": episodes_probe(unseen, max_steps=mc.max_steps, seed=mc.seed)},
-        accuracy={"bc_train": AccuracyProbe(scenes, train_bc), "bc_heldout": AccuracyProbe(scenes, tuple(heldout))})
+        accuracy={"bc_train": AccuracyProbe(scenes, tuple(train_bc)), "bc_heldout": AccuracyProbe(scenes, tuple(heldout))})
 
 
 def log_entries(rec: dict[str, Any], kind: str) -> list[tuple[str, float]]:

@@ -54,6 +54,21 @@ def test_probe_is_repeatable_and_random_walk_is_worse_than_shortest():
     assert rw["ratio"] > 1.5 and all(s.shortest.min() > 0 for s in probe.scenes)
 
 
+def test_training_target_probe_keeps_its_draw_at_or_below_the_target_cap():
+    ss, _ = tiny_setup()  # 3 and 2 training targets
+    plain = training_target_probe(ss, starts_per_target=5, max_steps=200, seed=3)
+    at_cap = training_target_probe(ss, starts_per_target=5, max_steps=200, seed=3, max_targets=3)
+    for a, b in zip(plain.scenes, at_cap.scenes):
+        assert np.array_equal(a.targets, b.targets) and np.array_equal(a.starts, b.starts)
+    one = training_target_probe(ss, starts_per_target=5, max_steps=200, seed=3, max_targets=1)
+    for sc, probe in zip(ss.scenes, one.scenes):
+        (target,) = set(probe.targets.tolist())
+        assert target in set(np.asarray(sc.train_targets).tolist()) and len(probe.targets) == 5
+    assert [p.targets.tolist() for p in one.scenes] == \
+        [p.targets.tolist() for p in training_target_probe(ss, starts_per_target=5, max_steps=200, seed=3,
+                                                           max_targets=1).scenes]
+
+
 def test_accuracy_probe_matches_hand_count():
     ss, data = tiny_setup()
     model = _forward_model(ss, action=0)

@@ -80,3 +80,33 @@ def test_train_stage_rejects_before_loading(tmp_path):
     bad = _params(a={"phases": [{"algorithm": "drl", "budget": {"units": 1}}], "scenes": ["g"]})
     with pytest.raises(ConfigError, match="scene 'g' is not built; valid: none"):
         train_stage.run("a", 0, bad, root=tmp_path)
+
+
+def test_the_monitor_probes_a_fixed_draw_of_training_targets_above_its_cap(tmp_path):
+    from pipeline.nav.quality import monitored_targets
+    from pipeline.nav.schedule import train_config
+
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    scenes = train_stage.load_scene_set(["g", "c"], tmp_path / "data/scenes", tmp_path / "data/splits",
+                                        tmp_path / "data/experts")
+    bc = [read_bc_dataset(tmp_path / f"data/datasets/{n}.npz") for n in ("g", "c")]
+
+    def monitor(cap):
+        cfg = train_config({**_params()["train"], "monitor": {"max_train_targets": cap, "starts_per_target": 3}})
+        return train_stage.build_monitor(scenes, bc, cfg, tmp_path / "data/splits", tmp_path / "data/experts")
+
+    capped, full = monitor(2), monitor(4)  # g trains 4 targets, c 2
+    g_probe, c_probe = capped.episodes["train"].scenes
+    kept = np.asarray(scenes.scenes[0].train_targets)[monitored_targets(scenes.scenes[0].train_targets, 2, 0, "g")]
+    assert len(kept) == 2 and set(g_probe.targets) == set(kept) and len(g_probe.targets) == 2 * 3
+    g_bc, c_bc = capped.accuracy["bc_train"].data
+    assert set(np.unique(g_bc.target)) == set(kept) and len(g_bc) == int(np.isin(bc[0].target, kept).sum())
+    # at or below the cap nothing changes: the same episodes and every sample
+    assert set(full.episodes["train"].scenes[0].targets) == {0, 9, 20, 30}
+    assert len(full.accuracy["bc_train"].data[0]) == len(bc[0].select_forms(["current", "path"]))
+    for a, b in ((c_probe, full.episodes["train"].scenes[1]), (c_bc, full.accuracy["bc_train"].data[1])):
+        assert all(np.array_equal(x, y) for x, y in zip(vars(a).values(), vars(b).values())
+                   if isinstance(x, np.ndarray))
+    # the unseen-target probes do not depend on the cap
+    assert np.array_equal(capped.episodes["unseen"].scenes[0].starts, full.episodes["unseen"].scenes[0].starts)
