@@ -53,6 +53,21 @@ def pick_views(scene: Scene, num_views: int = 8) -> np.ndarray:
     return np.array(chosen, dtype=np.int64)
 
 
+def heading_vectors(location: np.ndarray, rotation: np.ndarray, graph: np.ndarray) -> np.ndarray:
+    """(N, 2) unit vector each state faces on the map, in the heading convention that the scene's
+    own forward moves follow: counter-clockwise from +x (MiniWorld) or clockwise from +y (AI2-THOR,
+    and the grid source). The contract fixes only the degrees, so the graph decides; a scene
+    without a forward move is drawn counter-clockwise from +x."""
+    ang = np.radians(np.round(rotation).astype(int) % 360)
+    conventions = (np.stack([np.cos(ang), np.sin(ang)], axis=1), np.stack([np.sin(ang), np.cos(ang)], axis=1))
+    loc = np.asarray(location, dtype=np.float64)
+    ahead = np.asarray(graph)[:, 0]
+    moves = np.flatnonzero(ahead >= 0)
+    step = loc[ahead[moves]] - loc[moves]
+    agreement = [float((vectors[moves] * step).sum()) for vectors in conventions]
+    return conventions[int(np.argmax(agreement))] if moves.size else conventions[0]
+
+
 def _draw_layout(ax, layout) -> None:
     for x0, y0, x1, y1 in layout.rooms:
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=0.5, ec="0.6", ls=":"))
@@ -115,15 +130,15 @@ def render_map(scene: Scene, layout=None, *, views: np.ndarray | None = None, ax
                 else:
                     ax.plot([x - cs / 2, x + cs / 2], [y + cs / 2] * 2, color="tab:red", lw=1.5, zorder=3)
     # One short arrow per state, pointing along its heading.
-    ang = np.radians(rot)
-    ax.quiver(loc[:, 0], loc[:, 1], np.cos(ang), np.sin(ang), angles="xy", scale_units="xy", scale=1 / (0.3 * cs),
+    face = heading_vectors(loc, rot, graph)
+    ax.quiver(loc[:, 0], loc[:, 1], face[:, 0], face[:, 1], angles="xy", scale_units="xy", scale=1 / (0.3 * cs),
               width=0.002, color="0.25", zorder=4)
     if layout is not None:
         _draw_layout(ax, layout)
     if views is not None:
         for i, s in enumerate(views):
-            ax.annotate(str(i + 1), (loc[s, 0], loc[s, 1]), xytext=(loc[s, 0] + 0.35 * cs * np.cos(ang[s]),
-                                                                   loc[s, 1] + 0.35 * cs * np.sin(ang[s])),
+            ax.annotate(str(i + 1), (loc[s, 0], loc[s, 1]), xytext=(loc[s, 0] + 0.35 * cs * face[s, 0],
+                                                                   loc[s, 1] + 0.35 * cs * face[s, 1]),
                         fontsize=8, color="tab:orange", weight="bold", zorder=5,
                         arrowprops=dict(arrowstyle="<-", color="tab:orange", lw=1.2))
     pad = cs

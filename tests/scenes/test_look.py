@@ -63,3 +63,22 @@ def test_look_from_a_miniworld_dump_uses_the_stored_layout(tmp_path):
     views = pick_views(back, 8)
     assert len(set(views.tolist())) == 8
     assert len({tuple(back.location[s]) for s in views}) >= 6  # spread over cells
+
+
+def test_map_arrows_point_where_forward_moves_go_in_either_heading_convention():
+    from pipeline.scenes.look import heading_vectors
+    from pipeline.scenes.sources.grid import grid_graph
+
+    free = np.ones((3, 4), dtype=bool)
+    free[1, 2] = False
+    _, grid_loc, grid_rot, grid_g = grid_graph(free)  # AI2-THOR's headings: 0 faces +y, 90 faces +x
+    tiny = ms.enumerate_scene(ms.TINY_SPEC, seed=3, image_size=(16, 16))  # counter-clockwise from +x
+    for loc, rot, graph in ((grid_loc, grid_rot, grid_g), (tiny.location, tiny.rotation, tiny.graph)):
+        face = heading_vectors(loc, rot, graph)
+        ahead = np.flatnonzero(graph[:, 0] >= 0)
+        step = loc[graph[ahead, 0]] - loc[ahead]
+        step = step / np.linalg.norm(step, axis=1, keepdims=True)
+        assert ahead.size > 10 and np.allclose(np.einsum("ij,ij->i", face[ahead], step), 1.0, atol=1e-6)
+    # the two conventions differ: the grid's state facing 90 degrees looks along +x
+    assert np.allclose(heading_vectors(grid_loc, grid_rot, grid_g)[1], [1.0, 0.0], atol=1e-9)
+    assert np.allclose(heading_vectors(tiny.location, tiny.rotation, tiny.graph)[1], [0.0, 1.0], atol=1e-9)

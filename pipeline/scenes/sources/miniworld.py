@@ -8,6 +8,11 @@ and framed portraits on the walls, so that views are distinguishable. Room geome
 the :class:`SceneSpec`; furniture, decorations and pictures are placed from a
 ``numpy.random.Generator``, so one seed gives one layout and one set of images.
 
+Bare walls are the exception: a wall's texture repeats every metre, so facing it from 0.25 m
+shows the same picture at cells a period apart (8-14 % of the default scenes' states had a
+pixel-identical twin). ``wall_panels`` paints a band of stripes that never repeats along every
+wall (:func:`panel_textures`); the layout and the states do not change.
+
 Coordinates
 -----------
 ``location`` is (x, y) in metres on the floor, seen from above with y pointing "north" (up on
