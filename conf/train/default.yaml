@@ -27,6 +27,7 @@ env:
   goal_reward: 10.0                   # original
   step_reward: -0.01                  # original
   collision_penalty: 0.0              # original: none
+  progress_reward: 0.0                # original: none; > 0 adds this times the step's decrease in steps-to-target (Habitat's DistanceToGoalReward)
   max_episode_steps: 5000             # original training cap
 drl:
   # Chosen by measured time-to-quality (benchmarks/drl_sweep.md); Zhu's exact flags: train=zhu.

@@ -9,7 +9,8 @@ reachable and not yet reached (as the original ``reset`` does).
 
 A step is a lookup: ``next = succ[state, action]``; a blocked move (``-1`` in the graph)
 leaves the agent in place. Reward: ``goal_reward`` (+10) on reaching the target, otherwise
-``step_reward`` (-0.01) plus ``collision_penalty`` (default 0) if the move was blocked. The
+``step_reward`` (-0.01) plus ``collision_penalty`` (default 0) if the move was blocked, plus
+``progress_reward`` (default 0) times the step's decrease in the distance to the target. The
 episode ends at the target or after ``max_episode_steps``; finished agents are reset in the same
 call. The 4-frame history is kept as state indices (B, 4), oldest first; at reset it is the
 start state four times and each step shifts in the newest state.
@@ -128,6 +129,10 @@ class EnvConfig:
     """reward of every other step (original: -0.01)"""
     collision_penalty: float = 0.0
     """added to the reward of a blocked move (original: none)"""
+    progress_reward: float = 0.0
+    """times the decrease in the distance to the target (in steps, turns included) added to every
+    step's reward, as Habitat's ``DistanceToGoalReward`` (original: none). A difference of
+    potentials, so it changes how fast DRL finds the target, not which policy is best"""
     max_episode_steps: int = 5000
     """training episode cap; the original ends an episode after 5,000 steps"""
 
@@ -200,6 +205,12 @@ class NavEnv:
         reward = torch.where(reached, torch.tensor(cfg.goal_reward), torch.tensor(cfg.step_reward))
         if cfg.collision_penalty:
             reward = reward + blocked.float() * cfg.collision_penalty
+        if cfg.progress_reward:
+            offset = self.scenes.offsets[self.scene]
+            before = self.scenes.pair_dist[self.pair, self.state - offset].double()
+            after = self.scenes.pair_dist[self.pair, nxt - offset].double()
+            known = (before >= 0) & (after >= 0)  # -1: the target cannot be reached from there
+            reward = reward + cfg.progress_reward * torch.where(known, before - after, torch.zeros_like(before))
         reward = reward.float()
         self.state = nxt
         self.history = torch.cat([self.history[:, 1:], nxt[:, None]], dim=1)

@@ -13,7 +13,7 @@ from pipeline.config import check_params, compose
 
 # numbers that may take any value: rewards and penalties of either sign, an initial log-std, a
 # current's direction; everything else must refuse a large negative value
-UNBOUNDED = {"train.env.goal_reward", "train.env.step_reward", "train.env.collision_penalty",
+UNBOUNDED = {"train.env.goal_reward", "train.env.step_reward", "train.env.collision_penalty", "train.env.progress_reward",
              "usv.trpo.log_std_init", "usv.env.current"}
 POISON = -10**9
 

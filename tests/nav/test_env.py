@@ -32,6 +32,27 @@ def test_step_lookup_blocked_reward_history():
     assert int(env.steps[2]) == 0 and (env.history[2] == env.state[2]).all()  # reset at once
 
 
+def test_progress_reward_pays_the_decrease_in_distance_and_sums_to_it_over_an_episode():
+    # corridor: forward (0) moves +1 towards target 4, backward (3) moves -1, a turn (1) is blocked
+    env = _env(EnvConfig(progress_reward=0.5))
+    env.state[:] = torch.tensor([1, 2, 3])
+    env.history[:] = env.state[:, None]
+    r, _, _ = env.step(torch.tensor([3, 1, 0]))  # away (distance 3 -> 4), stay (2 -> 2), reach (1 -> 0)
+    assert torch.allclose(r, torch.tensor([-0.01 - 0.5, -0.01, 10.0 + 0.5]))
+    # a difference of potentials: over a whole episode it adds exactly progress x start distance
+    plain, shaped = _env(n=1), _env(EnvConfig(progress_reward=0.5), n=1)
+    for e in (plain, shaped):
+        e.state[:] = 0
+        e.history[:] = 0
+    total = {id(e): 0.0 for e in (plain, shaped)}
+    for a in [0, 3, 0, 0, 3, 0, 0, 0]:  # wanders, then reaches 4 from 0
+        for e in (plain, shaped):
+            r, done, _ = e.step(torch.tensor([a]))
+            total[id(e)] += float(r[0])
+    assert done.tolist() == [True]
+    assert abs(total[id(shaped)] - total[id(plain)] - 0.5 * 4) < 1e-5
+
+
 def test_step_cap_ends_episode():
     env = _env(EnvConfig(max_episode_steps=3), n=1)
     env.state[:] = 0
