@@ -10,8 +10,9 @@ draw of evaluation targets contains one.
     python -m pipeline.scenes.lookalikes data/scenes/*.h5 [--threshold 0.999]
 
 prints, per scene dump, the states with a look-alike, the evaluation targets of its split
-(``data/splits/<scene>.json``, when there is one) that have one, and the chance that a draw of as
-many targets from the states outside the split's evaluation targets holds one.
+(``data/splits/<scene>.json``, when there is one) that have one, the chance that a draw of as
+many targets from the states outside the split's evaluation targets holds one, the states whose
+image is pixel-identical to another's, and how close the two nearest images are.
 """
 
 from __future__ import annotations
@@ -64,6 +65,23 @@ def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
     return Lookalikes(twin, cos[np.arange(f.shape[0]), twin], threshold)
 
 
+def pixel_twins(observation: np.ndarray) -> np.ndarray:
+    """(N,) bool: the states whose image equals another state's, pixel for pixel."""
+    flat = np.ascontiguousarray(np.asarray(observation).reshape(len(observation), -1))
+    _, inverse, counts = np.unique(flat, axis=0, return_inverse=True, return_counts=True)
+    return counts[inverse.ravel()] > 1
+
+
+def nearest_image_rms(observation: np.ndarray, stride: int = 4) -> float:
+    """The smallest root-mean-square difference (0-255 levels) between two states' images,
+    compared on every ``stride``-th pixel."""
+    small = np.asarray(observation)[:, ::stride, ::stride].reshape(len(observation), -1).astype(np.float64)
+    sq = (small ** 2).sum(1)
+    d2 = (sq[:, None] + sq[None, :] - 2 * small @ small.T) / small.shape[1]
+    np.fill_diagonal(d2, np.inf)
+    return float(np.sqrt(max(d2.min(), 0.0)))
+
+
 def main(argv: list[str] | None = None) -> int:
     from pipeline.scenes.contract import read_scene
     from pipeline.scenes.graph import distances_to
@@ -74,11 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--splits", type=Path, default=Path("data/splits"))
     args = ap.parse_args(argv)
     print(f"| scene | states | with a look-alike (cosine >= {args.threshold}) | evaluation targets with one | "
-          "chance a draw of as many holds one |")
-    print("|---|---|---|---|---|")
+          "chance a draw of as many holds one | pixel-identical to another | nearest two images (RMS) |")
+    print("|---|---|---|---|---|---|---|")
     for path in args.dumps:
-        scene = read_scene(path, load_observation=False, check_distances=False)
+        scene = read_scene(path, load_observation=True, check_distances=False)
         la = lookalikes(scene.features(), args.threshold)
+        same = int(pixel_twins(scene.observation).sum())
+        rms = nearest_image_rms(scene.observation)
         n, bad = la.twin.size, int(la.has_twin.sum())
         split = args.splits / f"{path.stem}.json"
         evals, risk = "(no split)", ""
@@ -90,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
             evals = ", ".join(f"{t} (like {la.twin[t]}, {int(steps[k][t])} steps away)"
                               for k, t in enumerate(with_twin)) or "none"
             risk = f"{la.draw_risk(len(targets), pool):.0%}"
-        print(f"| {path.stem} | {n} | {bad} ({bad / n:.1%}) | {evals} | {risk} |")
+        print(f"| {path.stem} | {n} | {bad} ({bad / n:.1%}) | {evals} | {risk} | {same} ({same / n:.1%}) | {rms:.1f} |")
     return 0
 
 

@@ -38,3 +38,19 @@ def test_draw_risk_counts_the_draws_that_hold_a_twin():
     assert la.draw_risk(1, pool=np.array([0, 3])) == 0.0
     with pytest.raises(ValueError, match="cannot draw 3"):
         la.draw_risk(3, pool=np.array([0, 3]))
+
+
+def test_pixel_twins_and_the_nearest_images():
+    from pipeline.scenes.lookalikes import nearest_image_rms, pixel_twins
+
+    rng = np.random.default_rng(0)
+    obs = rng.integers(0, 256, size=(5, 8, 8, 3), dtype=np.uint8)
+    obs[3] = obs[1]
+    assert pixel_twins(obs).tolist() == [False, True, False, True, False]
+    assert nearest_image_rms(obs, stride=1) == 0.0
+    obs[3, 0, 0, 0] ^= 1  # one level in one channel of one pixel
+    assert not pixel_twins(obs).any()
+    assert np.isclose(nearest_image_rms(obs, stride=1), np.sqrt(1 / (8 * 8 * 3)))
+    flat = np.full((2, 4, 4, 3), 10, np.uint8)
+    flat[1] += 6
+    assert np.isclose(nearest_image_rms(flat), 6.0)
