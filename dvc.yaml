@@ -140,6 +140,7 @@ stages:
         - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/progress.py
+        - pipeline/common/seeding.py
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
         - pipeline/scenes/look.py
@@ -187,6 +188,7 @@ stages:
       - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/progress.py
+      - pipeline/common/seeding.py
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
