@@ -10,6 +10,7 @@ import torch
 
 from pipeline.scenes.contract import Scene, validate_scene
 from pipeline.scenes.graph import all_pairs_distances
+from pipeline.scenes.lookalikes import pixel_twins
 from pipeline.scenes.sources import miniworld as ms
 
 torch.set_num_threads(1)
@@ -103,20 +104,13 @@ def test_deterministic_per_seed(tiny):
     assert again.attrs["layout_json"] == tiny.attrs["layout_json"]
 
 
-def _pixel_twins(observation: np.ndarray) -> int:
-    """States whose image equals another state's, pixel for pixel."""
-    flat = observation.reshape(len(observation), -1)
-    _, inverse, counts = np.unique(flat, axis=0, return_inverse=True, return_counts=True)
-    return int((counts[inverse.ravel()] > 1).sum())
-
-
 def test_wall_panels_remove_a_default_scenes_pixel_twins_and_keep_its_states():
     spec, seed = ms.SCENE_SPECS["bathroom_02"], 7
     plain = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, name="bathroom_02")
     panelled = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, wall_panels=True, name="bathroom_02")
     # facing a wall whose texture repeats every metre: identical pictures a period apart
-    assert _pixel_twins(plain.observation) >= 10
-    assert _pixel_twins(panelled.observation) == 0
+    assert pixel_twins(plain.observation).sum() >= 10
+    assert not pixel_twins(panelled.observation).any()
     # the same rooms, furniture, states and moves: only the views change
     assert plain.attrs["layout_json"] == panelled.attrs["layout_json"]
     assert np.array_equal(plain.graph, panelled.graph) and np.array_equal(plain.rotation, panelled.rotation)

@@ -54,6 +54,7 @@ The six default scenes carry the study's THOR scene names and about their sizes,
 
 from __future__ import annotations
 
+import colorsys
 import copy
 import json
 import math
@@ -555,7 +556,7 @@ def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator) -> list[
         while x < w:
             width = int(round(rng.uniform(*PANEL_STRIPE_M) * PANEL_PX_PER_M))
             hue, sat, val = rng.uniform(0, 1), rng.uniform(0.2, 0.7), rng.uniform(0.35, 0.95)
-            row[x:x + width] = _hsv_to_rgb(hue, sat, val)
+            row[x:x + width] = colorsys.hsv_to_rgb(hue, sat, val)
             row[x:x + 2] *= 0.3  # the joint
             x += width
         img = np.repeat(row[None], h, axis=0)
@@ -563,12 +564,6 @@ def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator) -> list[
         img[-3:] *= 0.3
         out.append(np.clip(np.round(img * 255), 0, 255).astype(np.uint8))
     return out
-
-
-def _hsv_to_rgb(h: float, s: float, v: float) -> np.ndarray:
-    import colorsys
-
-    return np.asarray(colorsys.hsv_to_rgb(h, s, v), dtype=np.float64)
 
 
 # -------------------------------------------------------------------------- free cells, graph
