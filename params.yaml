@@ -68,6 +68,7 @@ train:
     anneal_lr: false
     clip_reward: true
     bootstrap_truncation: false
+    loss_from_rollout: false
     grad_clip_norm: 40.0
     grad_clip: global
     loss_reduction: agent_mean

@@ -24,6 +24,7 @@ def main() -> int:
         ["experts_bench.py"],
         ["scenes_bench.py"],
         ["train_bench.py", *(["--quick", "--updates", "3"] if args.quick else [])],
+        ["drl_unit_bench.py", *(["--rounds", "4"] if args.quick else [])],
         ["eval_bench.py"],
         ["usv_bench.py"],
     ]

@@ -41,6 +41,7 @@ drl:
   anneal_lr: false
   clip_reward: true                   # original: rewards clipped to [-1, 1] in training
   bootstrap_truncation: false         # original: an episode cut at train.env.max_episode_steps is terminal; true bootstraps it from V
+  loss_from_rollout: false            # true: the loss differentiates the acting passes instead of recomputing the rollout (same math, float rounding apart; ~1.2x faster per update, benchmarks/drl_unit_bench.py); false as the committed runs
   grad_clip_norm: 40.0                # original
   grad_clip: global                   # global | per_variable (the original's tf.clip_by_norm per variable)
   loss_reduction: agent_mean          # agent_mean (sum over t, mean over agents) | frame_mean

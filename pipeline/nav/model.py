@@ -28,6 +28,7 @@ on the network's code and not on the trainers'.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 from dataclasses import dataclass
@@ -156,10 +157,18 @@ class SiameseActorCritic(nn.Module):
         return torch.relu(x @ self.fusion.weight[:, :h].t() + gt + self.fusion.bias)
 
     def heads_forward(self, z: torch.Tensor, groups: Sequence[tuple[int, slice]]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Apply scene heads to contiguous row groups ``(scene index, slice)`` covering ``z``."""
+        """Apply scene heads to contiguous row groups ``(scene index, slice)`` covering ``z`` in
+        order. The rows are cut by one ``split``, whose backward concatenates the groups'
+        gradients; a slice per group makes autograd add one zero-filled z-sized gradient per group
+        (measured: 2-4 % of a DRL update's time at 6 scenes x 2,560 frames, the same bits)."""
+        sizes = [sl.stop - sl.start for _, sl in groups]
+        starts = [sl.start for _, sl in groups]
+        if starts != [0, *itertools.accumulate(sizes)][:-1] or sum(sizes) != z.shape[0]:
+            raise ValueError(f"heads_forward: groups {[(s, sl.start, sl.stop) for s, sl in groups]} do not cover "
+                             f"the {z.shape[0]} rows in order")
         logits, values = [], []
-        for scene, sl in groups:
-            lg, v = self.heads[scene](z[sl])
+        for (scene, _), rows in zip(groups, z.split(sizes)):
+            lg, v = self.heads[scene](rows)
             logits.append(lg)
             values.append(v)
         return torch.cat(logits), torch.cat(values)

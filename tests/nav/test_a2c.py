@@ -162,28 +162,35 @@ def test_drl_beats_random_on_corridor():
 
 
 def test_per_frame_update_equals_tables_update():
-    # Two scenes, several agents: both ways of computing the siamese layer give the same rollout,
-    # loss and weights after two updates. With the original's RMSProp, whose step shrinks with the
-    # gradient, equal weights mean equal gradients; torch-style RMSProp's first steps are about
-    # lr x sign(g), which turns a rounding difference in a near-zero gradient into a full step.
+    # Two scenes, several agents, episodes ending inside rollouts: both ways of computing the
+    # siamese layer, each with the rollout recomputed or differentiated where it was acted
+    # (loss_from_rollout), give the same rollout, loss and weights after three updates. With the
+    # original's RMSProp, whose step shrinks with the gradient, equal weights mean equal gradients;
+    # torch-style RMSProp's first steps are about lr x sign(g), which turns a rounding difference
+    # in a near-zero gradient into a full step.
     from tests.nav.conftest import grid_scene
 
     results = {}
     for mode in ("tables", "frames"):
-        ss = SceneSet([NavScene.from_scene(grid_scene(dim=16), [0, 5, 7]),
-                       NavScene.from_scene(corridor_scene(dim=16, seed=1), [4])])
-        g = torch.Generator().manual_seed(5)
-        model = SiameseActorCritic(16, ss.names, 32, generator=g)
-        a2c = A2C(model, ss, A2CConfig(num_envs_per_scene=6, first_layer=mode, rmsprop=RMSPropConfig()), EnvConfig(max_episode_steps=50), g)
-        assert a2c.first_layer == mode
-        stats = [a2c.update(1e-2) for _ in range(2)]
-        results[mode] = (stats, a2c.last_rollout, {k: v.detach().clone() for k, v in model.state_dict().items()})
-    (st_t, ro_t, w_t), (st_f, ro_f, w_f) = results["tables"], results["frames"]
-    assert torch.equal(ro_t["rewards"], ro_f["rewards"]) and torch.equal(ro_t["dones"], ro_f["dones"])
-    for a, b in zip(st_t, st_f):
-        assert math.isclose(a["loss"], b["loss"], rel_tol=1e-4, abs_tol=1e-5)
-    for k in w_t:
-        assert torch.allclose(w_t[k], w_f[k], atol=1e-5), k
+        for fused in (False, True):
+            ss = SceneSet([NavScene.from_scene(grid_scene(dim=16), [0, 5, 7]),
+                           NavScene.from_scene(corridor_scene(dim=16, seed=1), [4])])
+            g = torch.Generator().manual_seed(5)
+            model = SiameseActorCritic(16, ss.names, 32, generator=g)
+            cfg = A2CConfig(num_envs_per_scene=6, first_layer=mode, loss_from_rollout=fused, rmsprop=RMSPropConfig())
+            a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=50), g)
+            assert a2c.first_layer == mode
+            stats = [a2c.update(1e-2) for _ in range(3)]
+            results[mode, fused] = (stats, a2c.last_rollout, {k: v.detach().clone() for k, v in model.state_dict().items()})
+    st_t, ro_t, w_t = results["tables", False]
+    assert ro_t["dones"].any()
+    for key in [("frames", False), ("tables", True), ("frames", True)]:
+        st_f, ro_f, w_f = results[key]
+        assert torch.equal(ro_t["rewards"], ro_f["rewards"]) and torch.equal(ro_t["dones"], ro_f["dones"]), key
+        for a, b in zip(st_t, st_f):
+            assert math.isclose(a["loss"], b["loss"], rel_tol=1e-4, abs_tol=1e-5), key
+        for k in w_t:
+            assert torch.allclose(w_t[k], w_f[k], atol=1e-5), (key, k)
 
 
 def test_auto_first_layer_picks_frames_below_state_count():
@@ -197,8 +204,8 @@ def test_auto_first_layer_picks_frames_below_state_count():
 
 
 def test_batched_update_gives_the_per_worker_reference_gradient():
-    """One agent, one rollout that reaches no goal: A2C.update (tables or sparse first layer, rollout
-    without autograd, then one recomputed forward) gives the loss and gradient of the original's
+    """One agent, one rollout that reaches no goal: A2C.update (tables or sparse first layer; rollout
+    without autograd, then one recomputed forward, or the acting passes differentiated) gives the loss and gradient of the original's
     per-worker step (:func:`per_worker_loss`, plain per-frame forward), with the shipped config."""
     import copy
 
@@ -207,9 +214,9 @@ def test_batched_update_gives_the_per_worker_reference_gradient():
     from pipeline.nav.schedule import train_config
 
     shipped = train_config(compose()["train"]).drl
-    for first_layer in ("tables", "frames"):
+    for first_layer, fused in [("tables", False), ("frames", False), ("tables", True), ("frames", True)]:
         cfg = A2CConfig(**{**shipped.__dict__, "num_envs_per_scene": 1, "first_layer": first_layer,
-                           "grad_clip_norm": 0.0})
+                           "loss_from_rollout": fused, "grad_clip_norm": 0.0})
         ss = SceneSet([NavScene.from_scene(corridor_scene(n=40), [0])])
         for seed in range(100):  # a start more than t_max steps from the target: no episode ends
             g = torch.Generator().manual_seed(seed)
@@ -227,12 +234,12 @@ def test_batched_update_gives_the_per_worker_reference_gradient():
                                        beta=cfg.entropy_beta, value_coef=cfg.value_coef)
         loss.backward()
         assert frames == cfg.t_max and stats["frames"] == cfg.t_max
-        assert math.isclose(stats["loss"], float(loss.detach()), rel_tol=1e-4, abs_tol=1e-6), first_layer
+        assert math.isclose(stats["loss"], float(loss.detach()), rel_tol=1e-4, abs_tol=1e-6), (first_layer, fused)
         for (name, p), q in zip(model.named_parameters(), reference_model.parameters()):
             if q.grad is None:
                 assert p.grad is None or not p.grad.any(), name
                 continue
-            assert torch.allclose(p.grad, q.grad, rtol=1e-3, atol=1e-6), (first_layer, name)
+            assert torch.allclose(p.grad, q.grad, rtol=1e-3, atol=1e-6), (first_layer, fused, name)
 
 
 def test_an_episode_cut_at_the_step_cap_is_terminal_as_in_the_original():

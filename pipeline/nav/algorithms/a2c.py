@@ -116,6 +116,11 @@ class A2CConfig:
     loss), 'frames' (per distinct (state, slot) of the rollout: a no-grad rollout, then one forward
     and backward over its frames), or 'auto': 'frames' when an update has fewer frames than the
     scenes have states, where the tables compute rows no frame uses"""
+    loss_from_rollout: bool = False
+    """the loss reuses the acting passes' forward, kept for autograd, instead of a second forward
+    over the rollout's frames: the same function of the same weights and frames (the actions drawn
+    are bit for bit the same), one forward fewer per update; the gradient differs from the
+    recomputed one only by float rounding. False: the rollout is recomputed, as the committed runs did"""
     rmsprop: RMSPropConfig = RMSPropConfig(epsilon=1e-5, eps_inside_sqrt=False, init_square_avg=0.0)
     """torch-style RMSProp, whose step does not shrink with the gradient's scale (the original's,
     :class:`RMSPropConfig`'s defaults, does)"""
@@ -297,8 +302,12 @@ class A2C:
                     cuts.append((len(rewards) - 1, info))
 
         # Act without autograd, then one forward + backward over all t_max x B frames of the
-        # rollout (one scatter of the first layer's gradient per update, not one per step).
+        # rollout (one scatter of the first layer's gradient per update, not one per step); or,
+        # with ``loss_from_rollout``, act with autograd and differentiate the acting passes.
+        fused = cfg.loss_from_rollout
         feats, hists, tgts, acts = self.scenes.features, [], [], []
+        step_logits: list[torch.Tensor] = []
+        step_values: list[torch.Tensor] = []
         with model.precision():
             tables = model.tables(feats) if self.first_layer == "tables" else None
 
@@ -307,14 +316,18 @@ class A2C:
                 return model.trunk(tables if grad else tables.detach(), history, target)
             return model.trunk_sparse(feats, history, target)  # only the (state, slot) pairs present
 
-        with torch.no_grad(), model.precision():
+        with torch.set_grad_enabled(fused), model.precision():
             for _ in range(cfg.t_max):
                 hists.append(env.history.clone())
                 tgts.append(env.target.clone())
-                logits, _ = model.heads_forward(trunk(env.history, env.target, False), self.groups)
-                a = sample_actions(torch.softmax(logits.float(), dim=1), self.gen)
+                logits, v = model.heads_forward(trunk(hists[-1], tgts[-1], fused), self.groups)  # copies: env.step writes in place
+                if fused:
+                    step_logits.append(logits)
+                    step_values.append(v)
+                a = sample_actions(torch.softmax(logits.detach().float(), dim=1), self.gen)
                 acts.append(a)
                 step(a)
+        with torch.no_grad(), model.precision():
             _, boot = model.heads_forward(trunk(env.history, env.target, False), self.groups)
             # the value of each cut episode's last state: its reward gets gamma V(s_cut) added
             # before the n-step sum (which stops at the cut, as at any end)
@@ -326,18 +339,25 @@ class A2C:
                                                contiguous_groups(env.scene[agents]))
                 returns_rewards[t_cut][agents] += cfg.gamma * v_cut.float()
         t, b = cfg.t_max, env.num_envs
-        # agent-major order keeps each scene's frames contiguous for its head
-        hist = torch.stack(hists).transpose(0, 1).reshape(b * t, -1)
-        tgt = torch.stack(tgts).t().reshape(-1)
-        groups = [(sc, slice(sl.start * t, sl.stop * t)) for sc, sl in self.groups]
-        with model.precision():
-            logits, v = model.heads_forward(trunk(hist, tgt, True), groups)
-        logits, v, boot = logits.float(), v.float(), boot.float()
-        logp = torch.log_softmax(logits, dim=1)
-        a = torch.stack(acts).t().reshape(-1)
-        logp_a = logp.gather(1, a[:, None]).squeeze(1).view(b, t).t()
-        entropy = (-(logp.exp() * logp).sum(1)).view(b, t).t()
-        value = v.view(b, t).t()
+        boot = boot.float()
+        if fused:  # (T, B) from the acting passes
+            logp = torch.log_softmax(torch.stack(step_logits).float(), dim=2)
+            logp_a = logp.gather(2, torch.stack(acts)[..., None]).squeeze(2)
+            entropy = -(logp.exp() * logp).sum(2)
+            value = torch.stack(step_values).float()
+        else:
+            # agent-major order keeps each scene's frames contiguous for its head
+            hist = torch.stack(hists).transpose(0, 1).reshape(b * t, -1)
+            tgt = torch.stack(tgts).t().reshape(-1)
+            groups = [(sc, slice(sl.start * t, sl.stop * t)) for sc, sl in self.groups]
+            with model.precision():
+                logits, v = model.heads_forward(trunk(hist, tgt, True), groups)
+            logits, v = logits.float(), v.float()
+            logp = torch.log_softmax(logits, dim=1)
+            a = torch.stack(acts).t().reshape(-1)
+            logp_a = logp.gather(1, a[:, None]).squeeze(1).view(b, t).t()
+            entropy = (-(logp.exp() * logp).sum(1)).view(b, t).t()
+            value = v.view(b, t).t()
         returns = nstep_returns(torch.stack(returns_rewards), torch.stack(dones), boot, cfg.gamma)
         self.last_rollout = {"rewards": torch.stack(rewards), "dones": torch.stack(dones), "returns": returns,
                              "bootstrap": boot}
