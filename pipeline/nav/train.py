@@ -10,6 +10,14 @@ Determinism: one ``torch.Generator`` (init, starts, actions) and one ``numpy.ran
 holds everything the next update reads: weights, optimizer, both generators, agents, BC epoch
 plan, counters and the log so far; resuming from it gives the same weights as never stopping.
 The checkpoint records a hash of the configuration and is ignored if it does not match.
+
+Prefixes: a schedule whose first k phases are another schedule's phases (same seed, config,
+inputs and code) need not train them again. Every run ends with its end state
+(:attr:`RunResult.end_state`, written by :func:`write_end_state`): what the next phase would
+read, keyed by :func:`prefix_hash` of the phases done. ``run_schedule(..., start_from=FILE)``
+continues from such a state after its phases and gives the weights, log, measurements and phase
+records of training the whole schedule from scratch (clock fields apart; a test holds them equal).
+Each phase starts a fresh trainer, so a phase boundary holds nothing beyond that state.
 """
 
 from __future__ import annotations
@@ -47,6 +55,10 @@ class RunResult:
     resumed: bool = False
     quality: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     """monitoring records (see ``monitor``): frames, training seconds, phase, and the measures"""
+    end_state: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """the state after the last phase, with its :func:`prefix_hash` (see :func:`write_end_state`)"""
+    continued_from: str | None = None
+    """the end-state file this run started from (``start_from``), if any"""
 
 
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
@@ -96,12 +108,33 @@ def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSe
     """What a checkpoint must agree with to be resumed: the schedule, config and seed, every input
     the training reads (features, graph, training targets and their distances, BC samples) and the
     training code itself."""
+    return _hash({"schedule": dataclasses.asdict(schedule), **_run_inputs(cfg, seed, scenes, bc_data)})
+
+
+def _run_inputs(cfg: TrainConfig, seed: int, scenes: SceneSet, bc_data: Sequence[BCDataset]) -> dict[str, Any]:
+    """What a run reads besides its schedule: config, seed, scene data, BC samples, training code."""
     inputs = {s.name: _digest(s.features, s.graph, s.train_targets, s.train_dist) for s in scenes.scenes}
     data = {d.scene: _digest(d.history, d.target, d.optimal, d.form) for d in bc_data}
-    blob = json.dumps({"schedule": dataclasses.asdict(schedule), "cfg": dataclasses.asdict(cfg), "seed": seed,
-                       "scenes": scenes.names, "inputs": inputs, "bc_data": data, "code": code_digest()},
-                      sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return {"cfg": dataclasses.asdict(cfg), "seed": seed, "scenes": scenes.names, "inputs": inputs, "bc_data": data,
+            "code": code_digest()}
+
+
+def _hash(blob: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def prefix_hash(schedule: Schedule, k: int, cfg: TrainConfig, seed: int, scenes: SceneSet,
+                bc_data: Sequence[BCDataset] = (), monitored: bool = False) -> str:
+    """What the state after the first ``k`` phases of ``schedule`` depends on: those phases (not
+    the schedule's name or its later phases), its scenes, and what :func:`config_hash` covers
+    besides; ``monitored``: whether a monitor measured them (its records are part of the state)."""
+    return _hash({"phases": [dataclasses.asdict(p) for p in schedule.phases[:k]], "schedule_scenes": list(schedule.scenes),
+                  "monitored": monitored, **_run_inputs(cfg, seed, scenes, bc_data)})
+
+
+def write_end_state(path: str | os.PathLike, result: "RunResult") -> None:
+    """A run's end state as a file :func:`run_schedule` can start a longer schedule from."""
+    write_checkpoint(Path(path), result.end_state)
 
 
 _NDARRAY = "__ndarray__"
@@ -176,7 +209,8 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                  resume_path: str | os.PathLike | None = None, interrupt_after_updates: int | None = None,
                  on_record: Callable[[dict[str, Any]], None] | None = None,
                  on_quality: Callable[[dict[str, Any]], None] | None = None,
-                 monitor: Callable[[SiameseActorCritic], dict[str, float]] | None = None) -> RunResult:
+                 monitor: Callable[[SiameseActorCritic], dict[str, float]] | None = None,
+                 start_from: str | os.PathLike | None = None) -> RunResult:
     """Train ``schedule`` from seed ``seed``; resume from ``resume_path`` if it holds a matching
     checkpoint, and keep it up to date. Returns the model, per-phase records and the log.
 
@@ -188,7 +222,12 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     training samples) and ``final_heldout_accuracy`` (on the unseen targets' samples).
 
     ``on_record`` and ``on_quality`` see every log record and every measurement as it is made (a
-    resumed run first replays the ones its checkpoint holds), e.g. to write a live training log."""
+    resumed run first replays the ones its checkpoint holds), e.g. to write a live training log.
+
+    ``start_from``: the end state (:func:`write_end_state`) of a run of another schedule whose
+    phases are the first phases of this one; training continues after them. A file written for
+    other phases, config, seed, inputs or code is refused in one line naming it. A matching
+    resume checkpoint, being further along, is preferred to it."""
     from pipeline.common.progress import bar as tqdm
 
     gen = torch.Generator().manual_seed(int(seed))
@@ -205,6 +244,10 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         elif loaded is not None:
             print(f"note: {resume_path} was written for other inputs, configuration or code; starting afresh")
     resumed = ck is not None
+    continued_from = None
+    if ck is None and start_from is not None:
+        ck = read_start_state(Path(start_from), schedule, cfg, seed, scenes, bc_data, monitor is not None)
+        continued_from = str(start_from)
     history: list[dict[str, Any]] = ck["history"] if ck else []
     quality: list[dict[str, Any]] = ck.get("quality", []) if ck else []
     seconds_done = ck.get("seconds_done", 0.0) if ck else 0.0  # training seconds of finished phases
@@ -327,4 +370,32 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                               "resumed": resumed, **final})
         if resume_path is not None:
             write_checkpoint(resume_path, snapshot(None, pi + 1))
-    return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality)
+    n = len(schedule.phases)
+    end_state = {"config_hash": chash, "phase_index": n, "phase_state": None, "model": model.state_dict(),
+                 "torch_generator": gen.get_state(), "numpy_generator": rng.bit_generator.state, "history": history,
+                 "phases": phase_records, "global_frames": global_frames, "quality": quality,
+                 "seconds_done": seconds_done,
+                 "prefix_hash": prefix_hash(schedule, n, cfg, seed, scenes, bc_data, monitor is not None)}
+    return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality,
+                     end_state=end_state, continued_from=continued_from)
+
+
+def read_start_state(path: Path, schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet,
+                     bc_data: Sequence[BCDataset], monitored: bool) -> dict[str, Any]:
+    """The end state in ``path`` if it was written after the first phases of ``schedule`` (same
+    config, seed, inputs, code and monitoring); otherwise one :class:`InputError` naming it."""
+    from pipeline.common.errors import InputError
+
+    if not path.is_file():
+        raise InputError(f"{path}: no such end state (train the prefix schedule first)")
+    state = read_checkpoint(path)
+    if state is None or "prefix_hash" not in state:
+        raise InputError(f"{path}: not the end state of a training run (written by write_end_state)")
+    k = int(state["phase_index"])
+    if not 0 < k <= len(schedule.phases) or \
+            state["prefix_hash"] != prefix_hash(schedule, k, cfg, seed, scenes, bc_data, monitored):
+        raise InputError(f"{path}: written after {k} phases that are not the first {k} of schedule "
+                         f"{schedule.name!r} with this config, seed {seed}, inputs and code; train from scratch "
+                         f"or from the end state of a schedule its phases begin with")
+    state["phase_state"] = None
+    return state

@@ -11,6 +11,15 @@ Reads ``scenes.names``, ``train`` and ``schedules.<schedule>``; everything is va
 any data is loaded or any training starts. A killed run resumes from
 ``models/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
 which is removed when the stage finishes.
+
+Prefix sharing, by hand for now (dvc.yaml does not model it yet: its train stages would need the
+end state as an output, and the committed lock has none)::
+
+    python -m pipeline.stages.train --schedule il1 --seed 0 --end-state /tmp/il1-0.pt
+    python -m pipeline.stages.train --schedule il1_drl1 --seed 0 --start-from /tmp/il1-0.pt
+
+trains IL 1 + DRL 1 without training its IL 1 phase again, and gives what training it whole
+gives (``pipeline.nav.train.run_schedule``'s ``start_from``).
 """
 
 from __future__ import annotations
@@ -45,7 +54,7 @@ from pipeline.nav.quality import (AccuracyProbe, Monitor, ProbeScene, episodes_p
                                   training_target_probe)
 from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
 from pipeline.nav.model import save_model
-from pipeline.nav.train import RunResult, run_schedule
+from pipeline.nav.train import RunResult, run_schedule, write_end_state
 
 
 def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, experts_dir: Path) -> SceneSet:
@@ -172,7 +181,7 @@ def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainCo
 
 
 def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = Path("."),
-        progress: bool | None = None) -> RunResult:
+        progress: bool | None = None, start_from: Path | None = None, end_state: Path | None = None) -> RunResult:
     names = list(get(params, "scenes.names"))
     cfg = train_config(get(params, "train"))
     if progress is not None:
@@ -196,8 +205,10 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
     resume = resume_file(schedule_name, seed, root)
     live = LiveLog(model_dir(schedule_name, seed, root) / "dvclive")
     result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor,
-                          on_record=live.record, on_quality=live.quality)
+                          on_record=live.record, on_quality=live.quality, start_from=start_from)
     write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor)
+    if end_state is not None:
+        write_end_state(end_state, result)
     resume.unlink(missing_ok=True)
     return result
 
@@ -208,9 +219,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--schedule", required=True)
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--start-from", type=Path, metavar="FILE",
+                        help="continue from the end state of a schedule whose phases begin this one's")
+    parser.add_argument("--end-state", type=Path, metavar="FILE",
+                        help="also write this run's end state, for a longer schedule to start from")
     args = parser.parse_args(argv)
     set_threads()
-    result = run(args.schedule, args.seed, load_params(args.params))
+    result = run(args.schedule, args.seed, load_params(args.params), start_from=args.start_from,
+                 end_state=args.end_state)
+    if result.continued_from:
+        print(f"train {args.schedule} seed {args.seed}: continued from {result.continued_from}")
     for p in result.phases:
         print(f"train {args.schedule} seed {args.seed}: phase {p['phase'] + 1} {p['algorithm']} "
               f"{p['frames']} frames in {p['wall_seconds']:.1f} s")

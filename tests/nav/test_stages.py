@@ -110,3 +110,27 @@ def test_the_monitor_probes_a_fixed_draw_of_training_targets_above_its_cap(tmp_p
                    if isinstance(x, np.ndarray))
     # the unseen-target probes do not depend on the cap
     assert np.array_equal(capped.episodes["unseen"].scenes[0].starts, full.episodes["unseen"].scenes[0].starts)
+
+
+def test_a_schedule_started_from_its_prefix_writes_the_outputs_of_training_it_whole(tmp_path):
+    """The stage's --end-state / --start-from: IL 1 + DRL 1 continued from IL 1's end state writes
+    the model bytes, phase records and monitor records (the real monitor) of training it whole."""
+    from tests.e2e.outputs import masked
+
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    il = [{"algorithm": "il", "budget": {"units": 1}}]
+    params = _params(il1={"phases": il}, il1_drl1={"phases": [*il, {"algorithm": "drl", "budget": {"units": 1}}]})
+    out = tmp_path / "models/il1_drl1/seed0"
+
+    def outputs():
+        return (out / "model.pt").read_bytes(), *(masked(json.loads((out / f).read_text()))
+                                                  for f in ("phases.json", "quality.json"))
+
+    train_stage.run("il1_drl1", 0, params, root=tmp_path)
+    whole = outputs()
+    end = tmp_path / "il1-0.pt"
+    train_stage.run("il1", 0, params, root=tmp_path, end_state=end)
+    result = train_stage.run("il1_drl1", 0, params, root=tmp_path, start_from=end)
+    assert result.continued_from == str(end)
+    assert outputs() == whole

@@ -332,3 +332,68 @@ def test_an_update_that_breaks_the_trainer_protocol_is_named(monkeypatch, stats,
     monkeypatch.setattr(a2c.A2C, "update", lambda self, lr: dict(stats))
     with pytest.raises(TypeError, match=f"algorithm 'drl'.*{needle}"):
         run_schedule(sched([{"algorithm": "drl", "budget": {"frames": 200}}]), ss, data, tiny_cfg(), seed=0)
+
+
+def test_a_schedule_continued_from_its_prefix_equals_training_it_from_scratch(tmp_path):
+    """#21's prefix sharing: IL 1 + DRL 1 started from IL 1's end state gives the weights, log,
+    measurements and phase records of training it whole (clock fields apart), through a chain of
+    two prefixes; the monitor's measurements are part of the state."""
+    from tests.e2e.outputs import masked
+    from pipeline.nav.train import write_end_state
+
+    ss, data = tiny_setup()
+    cfg = tiny_cfg()
+
+    def monitor(model):  # deterministic in the weights, as the real monitor is
+        return {"w": float(model.fusion.weight.detach().double().sum())}
+
+    phases = [{"algorithm": "bc", "budget": {"frames": 160}}, {"algorithm": "drl", "budget": {"frames": 200}},
+              {"algorithm": "drl", "budget": {"frames": 120}}]
+    whole = run_schedule(sched(phases, "whole"), ss, data, cfg, seed=7, monitor=monitor)
+    ends = {}
+    for k in (1, 2):
+        start = ends.get(k - 1)
+        part = run_schedule(sched(phases[:k], f"first{k}"), ss, data, cfg, seed=7, monitor=monitor, start_from=start)
+        ends[k] = tmp_path / f"end{k}.pt"
+        write_end_state(ends[k], part)
+    for k in (1, 2):
+        cont = run_schedule(sched(phases, "whole"), ss, data, cfg, seed=7, monitor=monitor, start_from=ends[k])
+        assert cont.continued_from == str(ends[k]) and not cont.resumed
+        assert same(weights(cont.model), weights(whole.model)), k
+        assert masked(cont.history) == masked(whole.history) and masked(cont.quality) == masked(whole.quality)
+        assert masked(cont.phases) == masked(whole.phases) and len(cont.phases) == 3
+        assert cont.end_state["prefix_hash"] == whole.end_state["prefix_hash"]
+    assert {q["phase"] for q in whole.quality} == {0, 1, 2}  # measured in every phase
+
+
+@pytest.mark.parametrize("change,needle", [
+    ("seed", "seed 8"),
+    ("phases", "not the first 1 of schedule"),
+    ("monitor", "not the first 1 of schedule"),
+    ("not_a_state", "not the end state of a training run"),
+    ("missing", "no such end state"),
+])
+def test_an_end_state_of_another_run_is_refused_naming_it(tmp_path, change, needle):
+    from pipeline.common.errors import InputError
+    from pipeline.nav.train import write_checkpoint, write_end_state
+
+    ss, data = tiny_setup()
+    cfg = tiny_cfg()
+    drl = {"algorithm": "drl", "budget": {"frames": 40}}
+    bc = {"algorithm": "bc", "budget": {"frames": 32}}
+    end = tmp_path / "end.pt"
+    write_end_state(end, run_schedule(sched([drl]), ss, data, cfg, seed=7))
+    seed, phases, monitor = 7, [drl, bc], None
+    if change == "seed":
+        seed = 8
+    elif change == "phases":
+        phases = [bc, drl]
+    elif change == "monitor":
+        monitor = lambda model: {"w": 0.0}  # noqa: E731
+    elif change == "not_a_state":
+        write_checkpoint(end, {"config_hash": "x", "phase_index": 1})
+    else:
+        end = tmp_path / "absent.pt"
+    with pytest.raises(InputError, match=needle) as err:
+        run_schedule(sched(phases), ss, data, cfg, seed=seed, monitor=monitor, start_from=end)
+    assert str(end) in str(err.value)
