@@ -387,3 +387,4 @@ report:
   interval: t
   bootstrap: 1000
   failures: cap
+  aggregation: arithmetic

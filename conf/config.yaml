@@ -58,3 +58,4 @@ report:
   interval: t                # 95% intervals: t (Student-t over seeds) | bootstrap (paired hierarchical: seeds, then targets)
   bootstrap: 1000            # resamples for interval: bootstrap
   failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both
+  aggregation: arithmetic    # arithmetic (the study's: ratios to DRL 1 averaged; claims by separated intervals) | geometric (log ratios, paired per-seed claims; the arithmetic table beside)

@@ -12,7 +12,7 @@ from pipeline.common.params import ConfigError, check_choice, seed_list
 
 
 def validate(params: dict[str, Any]) -> None:
-    from pipeline.nav.metrics import BASELINE, FAILURE_READINGS, INTERVALS
+    from pipeline.nav.metrics import AGGREGATIONS, BASELINE, FAILURE_READINGS, INTERVALS
     from pipeline.nav.schedule import parse_schedule, train_config
 
     train = train_config(params.get("train"))
@@ -33,3 +33,4 @@ def validate(params: dict[str, Any]) -> None:
     report = params.get("report") or {}
     check_choice(report.get("interval"), tuple(INTERVALS), "report.interval")
     check_choice(report.get("failures"), FAILURE_READINGS, "report.failures")
+    check_choice(report.get("aggregation"), AGGREGATIONS, "report.aggregation")

@@ -240,3 +240,70 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
     failed = per_target(df).groupby(["schedule", "seed"])["pair_failed"].sum()
     per_seed["failed_pairs"] = failed
     return per_seed.groupby(level="schedule").agg(["mean", "min", "max"])
+
+
+# -- the log scale (report.aggregation: geometric) -----------------------------------------------
+AGGREGATIONS = ("arithmetic", "geometric")
+"""``arithmetic``: Table 1 as the study computes it (ratios to DRL 1 averaged, t-interval over
+seeds; claims by non-overlapping intervals); ``geometric``: ratios on the log scale and paired claims"""
+
+GEOMETRIC_INTERVAL = ("geometric mean over seeds of each seed's mean over scenes of log(schedule / DRL 1), "
+                      "Student-t 95% interval over seeds on the log scale (n - 1 degrees of freedom), shown as "
+                      "ratios x 100")
+
+
+def _log_stats(df: pd.DataFrame, failures: str) -> tuple[list[str], list, list[str], np.ndarray]:
+    """log of :func:`_over_targets`' statistics [schedule, seed, scene, stat]; NaN where a value
+    is missing or not positive (a log ratio needs both sides > 0)."""
+    scheds, seeds, scenes, grid = _target_grid(df, failures)
+    stats = _over_targets(grid)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return scheds, seeds, scenes, np.where(stats > 0, np.log(np.where(stats > 0, stats, 1.0)), np.nan)
+
+
+def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
+                     failures: str = "cap") -> tuple[float, float, float, int]:
+    """The paired comparison of schedules ``a`` and ``b``: for each seed, the mean over scenes of
+    log(a's ``stat`` / b's ``stat``) on the same seed and scene (both trained and evaluated on the
+    same split), then the mean and Student-t 95% interval of those per-seed values, and the number
+    of seeds. exp() of the three is the geometric-mean ratio a / b and its interval."""
+    scheds, _, _, logs = _log_stats(df, failures)
+    if a not in scheds or b not in scheds:
+        return float("nan"), float("nan"), float("nan"), 0
+    j = STATS.index(stat)
+    d = _nanmean(logs[scheds.index(a), :, :, j] - logs[scheds.index(b), :, :, j], 1)  # [seed]
+    m, lo, hi = t_interval(d)
+    return m, lo, hi, int(np.isfinite(d).sum())
+
+
+def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Sequence[str] | None = None,
+                     failures: str = "cap") -> pd.DataFrame:
+    """Table 1 on the log scale, in :func:`table1`'s columns: each cell 100 x exp of the mean over
+    seeds of :func:`paired_log_ratio` against ``baseline``, its interval likewise; ``seeds``: seeds
+    with a value; ``failure_rate`` as in :func:`table1`. ``attrs``: ``interval`` (the method) and
+    ``dropped``: the (schedule, seed, scene, stat) cells left out for a missing or zero value on
+    either side, which :func:`table1` names only for the baseline's zeros."""
+    scheds, seeds, scenes, logs = _log_stats(df, failures)
+    if baseline not in scheds:
+        raise ValueError(f"the baseline schedule '{baseline}' has no evaluation records")
+    b = scheds.index(baseline)
+    diff = logs - logs[b:b + 1]                                   # [sched, seed, scene, stat]
+    per_seed = _nanmean(diff, 2)                                  # [sched, seed, stat]
+    table = pd.DataFrame(index=pd.Index(scheds, name="schedule"))
+    cells = np.array([[t_interval(per_seed[i, :, j]) for j in range(len(STATS))] for i in range(len(scheds))])
+    for j, stat in enumerate(STATS):
+        table[stat] = 100.0 * np.exp(cells[:, j, 0])
+    for j, stat in enumerate(STATS):
+        table[f"{stat}_lo"] = 100.0 * np.exp(cells[:, j, 1])
+        table[f"{stat}_hi"] = 100.0 * np.exp(cells[:, j, 2])
+    table["seeds"] = np.isfinite(per_seed[:, :, STATS.index("mean")]).sum(1)
+    fr = (1.0 - df["success"].astype(float)).groupby([df["schedule"], df["seed"], df["scene"]]).mean()
+    table["failure_rate"] = fr.groupby(level=["schedule", "scene"]).mean().groupby(level="schedule").mean()
+    present = np.isfinite(_over_targets(_target_grid(df, failures)[3]))
+    dropped = [(scheds[i], seeds[k], scenes[c], STATS[j]) for i, k, c, j in zip(*np.nonzero(np.isnan(diff)))
+               if present[i, k, c].any() and present[b, k, c].any()]
+    if order is not None:
+        table = table.reindex([s for s in order if s in table.index])
+    table.attrs["interval"] = GEOMETRIC_INTERVAL
+    table.attrs["dropped"] = dropped
+    return table

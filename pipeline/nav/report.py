@@ -6,6 +6,7 @@ Pure functions from DataFrames to DataFrames, text and figures; the report stage
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -13,7 +14,7 @@ import pandas as pd
 
 from pipeline.common.params import get
 from pipeline.nav.algorithms.registry import ALGORITHMS
-from pipeline.nav.metrics import BASELINE, STAT_LABELS, STATS, normalised, per_target
+from pipeline.nav.metrics import BASELINE, STAT_LABELS, STATS, normalised, paired_log_ratio, per_target
 
 # The study's Table 1 (normalised so that DRL 1 = 100): max, min, average, standard deviation.
 STUDY_TABLE1 = {
@@ -159,6 +160,18 @@ def close_verdict(v: tuple[float, float, float], *, target: float = 100.0, tol: 
     return "inconclusive"
 
 
+# (first, second, column, claim, the study's numbers, the study says first < second)
+CLAIMS = (
+    ("il2", "drl2", "mean", "IL 2 beats DRL 2 in average steps", "71.6 vs 98.5", True),
+    ("il1", "drl1", "mean", "IL 1 is worse than DRL 1", "282.2 vs 100", False),
+    ("drl1_il1", "drl1", "mean", "DRL 1 + IL 1 is worse than DRL 1", "290.2 vs 100", False),
+    ("il1_drl1", "drl1", "mean", "IL 1 + DRL 1 is close to DRL 1 (within 15%)", "112.8 vs 100", None),
+    ("il2", "drl2", "min", "IL's minimum steps are far below DRL's (IL 2 vs DRL 2)", "20.1 vs 81.6", True),
+    ("il1", "drl1", "min", "IL's minimum steps are far below DRL's (IL 1 vs DRL 1)", "38.4 vs 100", True),
+)
+"""The study's claims, in :func:`claims`' order; ``None``: "close to" (within 15%)"""
+
+
 def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[dict[str, str]]:
     """Each claim of the study, with our numbers beside the study's and a three-way verdict
     (:data:`VERDICT_RULE`), or "not run"."""
@@ -172,28 +185,58 @@ def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[
         ours = f"{label(a)} {ia[0]:.1f} [{ia[1]:.1f}, {ia[2]:.1f}] vs {label(b)} {ib[0]:.1f} [{ib[1]:.1f}, {ib[2]:.1f}]"
         return {"claim": text, "study": study, "ours": ours, "verdict": verdict(ia, ib, less=less, seeds_ok=ok)}
 
-    out = [
-        compare("il2", "drl2", "mean", "IL 2 beats DRL 2 in average steps", "71.6 vs 98.5"),
-        compare("il1", "drl1", "mean", "IL 1 is worse than DRL 1", "282.2 vs 100", less=False),
-        compare("drl1_il1", "drl1", "mean", "DRL 1 + IL 1 is worse than DRL 1", "290.2 vs 100", less=False),
-    ]
-    close = _interval(table, "il1_drl1", "mean")
-    text = "IL 1 + DRL 1 is close to DRL 1 (within 15%)"
-    if close is None:
-        out.append({"claim": text, "study": "112.8 vs 100", "ours": "-", "verdict": "not run"})
-    else:
-        ok = seeds.get("il1_drl1", 2) >= 2
-        out.append({"claim": text, "study": "112.8 vs 100", "ours": f"{close[0]:.1f} [{close[1]:.1f}, {close[2]:.1f}]",
-                    "verdict": close_verdict(close) if ok else "inconclusive"})
-    out.append(compare("il2", "drl2", "min", "IL's minimum steps are far below DRL's (IL 2 vs DRL 2)", "20.1 vs 81.6"))
-    out.append(compare("il1", "drl1", "min", "IL's minimum steps are far below DRL's (IL 1 vs DRL 1)", "38.4 vs 100"))
+    out = []
+    for a, b, stat, text, study, less in CLAIMS:
+        if less is not None:
+            out.append(compare(a, b, stat, text, study, less=less))
+            continue
+        close = _interval(table, a, stat)
+        if close is None:
+            out.append({"claim": text, "study": study, "ours": "-", "verdict": "not run"})
+        else:
+            ok = seeds.get(a, 2) >= 2
+            out.append({"claim": text, "study": study, "ours": f"{close[0]:.1f} [{close[1]:.1f}, {close[2]:.1f}]",
+                        "verdict": close_verdict(close) if ok else "inconclusive"})
     return out
 
 
-def claims_markdown(rows: Sequence[Mapping[str, str]]) -> str:
+PAIRED_RULE = (
+    "Verdicts, paired: for each seed, the mean over scenes of log(first / second schedule) on the same "
+    "seed, scene and targets; a Student-t 95% interval over seeds of those values, shown as the "
+    "geometric-mean ratio first / second [interval]. **reproduced** when the interval lies wholly on "
+    "the study's side of 1, **not reproduced** when wholly on the other side, **inconclusive** when it "
+    "holds 1 (or there are fewer than two seeds); for \"close to\", reproduced when it lies within "
+    "[0.85, 1.15], not reproduced when wholly outside, else inconclusive.")
+
+
+def paired_claims(records: pd.DataFrame, *, failures: str = "cap") -> list[dict[str, str]]:
+    """Each claim with a paired verdict (:data:`PAIRED_RULE`) from
+    :func:`pipeline.nav.metrics.paired_log_ratio`, or "not run"."""
+    out = []
+    for a, b, stat, text, study, less in CLAIMS:
+        m, lo, hi, n = paired_log_ratio(records, a, b, stat, failures=failures)
+        if n == 0:
+            out.append({"claim": text, "study": study, "ours": "-", "verdict": "not run"})
+            continue
+        ours = f"{label(a)} / {label(b)} = {math.exp(m):.2f} [{math.exp(lo):.2f}, {math.exp(hi):.2f}] ({n} seed{'s' if n > 1 else ''})"
+        if n < 2:
+            v = "inconclusive"
+        elif less is None:
+            inside = math.log(0.85) <= lo and hi <= math.log(1.15)
+            outside = hi < math.log(0.85) or lo > math.log(1.15)
+            v = "reproduced" if inside else "not reproduced" if outside else "inconclusive"
+        else:
+            below, above = hi < 0.0, lo > 0.0
+            v = "reproduced" if (below and less) or (above and not less) else \
+                "not reproduced" if below or above else "inconclusive"
+        out.append({"claim": text, "study": study, "ours": ours, "verdict": v})
+    return out
+
+
+def claims_markdown(rows: Sequence[Mapping[str, str]], rule: str = VERDICT_RULE) -> str:
     lines = ["| claim of the study | study | ours (mean [95% interval]) | verdict |", "|---|---|---|---|"]
     lines += [f"| {r['claim']} | {r['study']} | {r['ours']} | **{r['verdict']}** |" for r in rows]
-    return "\n".join(lines) + "\n\n" + VERDICT_RULE + "\n"
+    return "\n".join(lines) + "\n\n" + rule + "\n"
 
 
 def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
@@ -246,8 +289,18 @@ READINGS = {"cap": "a failed trial counts at the step cap (as the study most lik
             "successes": "over successful trials only (read beside the failed trials)"}
 
 
+TABLE1_INTRO = ("Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same seed = 100, "
+                "then averaged over scenes; the study's value beside each cell; the interval method is named under "
+                "each table.")
+GEOMETRIC_INTRO = ("Geometric mean over seeds [95% interval] (`report.aggregation: geometric`): for each seed, the "
+                   "mean over scenes of log(schedule / DRL 1's same seed and scene), then a t-interval over seeds on "
+                   "that scale, shown as ratios x 100 (DRL 1 = 100); the study's (arithmetic) value beside each "
+                   "cell; our arithmetic reading follows. Figure 4 stays arithmetic.")
+
+
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
-                 has_curves: bool = False, nov_md: str = "") -> str:
+                 has_curves: bool = False, nov_md: str = "", table_intro: str = TABLE1_INTRO,
+                 claims_rule: str = VERDICT_RULE) -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
     lines = ["# Imitation vs. reinforcement learning for target-driven navigation: results", ""]
@@ -288,10 +341,8 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
     if len(ev):
         lines += ["", f"Evaluation: {ev.wall_seconds.sum():.0f} s in all for {int(ev.agent_steps.sum()):,} agent-steps "
                   f"({ev.agent_steps.sum() / max(ev.wall_seconds.sum(), 1e-9):,.0f} agent-steps/s)."]
-    lines += ["", "## Table 1", "", "Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same "
-              "seed = 100, then averaged over scenes; the study's value beside each cell; the interval method is "
-              "named under each table.", "",
-              t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", claims_markdown(claims),
+    lines += ["", "## Table 1", "", table_intro, "",
+              t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", claims_markdown(claims, claims_rule),
               "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
               "## Absolute numbers", "", abs_md]
     if nov_md:

@@ -28,7 +28,7 @@ from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
 from pipeline.nav.figures import plot_curves_vs_time, plot_figure4, plot_generalisation, plot_novelty, plot_trajectories
-from pipeline.nav.metrics import BASELINE, INTERVAL_SHORT, INTERVALS, table1
+from pipeline.nav.metrics import AGGREGATIONS, BASELINE, INTERVAL_SHORT, INTERVALS, geometric_table1, table1
 from pipeline.nav.records import (
     novelty_table,
     read_records,
@@ -56,10 +56,18 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     if interval not in INTERVALS:
         raise ConfigError(f"report.interval: {interval!r}; valid: {', '.join(INTERVALS)}")
     n_boot = int(get(params, "report.bootstrap"))
+    aggregation = str(get(params, "report.aggregation"))
+    if aggregation not in AGGREGATIONS:
+        raise ConfigError(f"report.aggregation: {aggregation!r}; valid: {', '.join(AGGREGATIONS)}")
     table = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
     table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
     fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
     claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
+    arithmetic = table
+    if aggregation == "geometric":  # the log scale leads; the arithmetic table is shown beside it
+        table = geometric_table1(records, BASELINE, order=order, failures=reading)
+        table_other = geometric_table1(records, BASELINE, order=order, failures=other)
+        claims = rp.paired_claims(records, failures=reading)
     summaries = read_summaries(root / EVALUATIONS, schedules, seeds)
     training = read_training(root / MODELS, schedules, seeds)
     phases = training_phases(training)
@@ -90,6 +98,12 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
             f"\n## The other reading: {READINGS[other]}\n\n" + other_md)
         t1_md = (f"Failures: {READINGS[reading]} (`report.failures: {reading}`).\n\n" + t1_md +
                  f"\nThe other reading, {READINGS[other]}:\n\n" + other_md)
+        if aggregation == "geometric":
+            t1_md += "\nThe arithmetic reading (ratios to DRL 1 averaged, as the study's table):\n\n" + \
+                rp.table1_markdown(arithmetic)
+            if table.attrs["dropped"]:
+                t1_md += ("\nLeft out of the log scale (a value of 0 or none on one side): " +
+                          ", ".join(f"({s}, {k}, {c}, {st})" for s, k, c, st in table.attrs["dropped"]) + ".\n")
         plot_figure4(fig4, order, tmp / "figure4.png", INTERVAL_SHORT[interval])
         fig4.to_csv(tmp / "figure4.csv", index=False, float_format="%.3f")
         nov.to_csv(tmp / "novelty.csv", index=False, float_format="%.4f")
@@ -120,7 +134,9 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         }
         write_json(tmp / "metrics.json", metrics)
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
-                             bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md)
+                             bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md,
+                             **({"table_intro": rp.GEOMETRIC_INTRO, "claims_rule": rp.PAIRED_RULE}
+                                if aggregation == "geometric" else {}))
         (tmp / "index.md").write_text(index)
     # Everything is written; now move the files into reports/ (which also holds other stages'
     # folders, so the stage's outputs are files, not the folder).

@@ -126,3 +126,68 @@ def test_failures_counted_both_ways_by_hand():
     assert cap.loc["drl1", "failure_rate"] == 0.0
     with pytest.raises(ValueError, match="report.failures"):
         table1(df, "drl1", failures="ignore")
+
+
+def test_geometric_table1_hand_computed():
+    """Log ratios per (seed, scene), averaged over scenes, t-interval over seeds, back as ratios:
+    IL 2 is 2x DRL 1 on scene a and 0.5x on scene b in seed 0 (log mean 0: 100), 4x and 1x in
+    seed 1 (log mean log 2: 200). Arithmetic would read (200 + 50) / 2 = 125 for seed 0."""
+    rows = []
+    for seed, (fa, fb) in enumerate([(2.0, 0.5), (4.0, 1.0)]):
+        rows += _records("drl1", seed, "a", [10, 20, 30]) + _records("drl1", seed, "b", [40, 40])
+        rows += _records("il2", seed, "a", [10 * fa, 20 * fa, 30 * fa]) + _records("il2", seed, "b", [40 * fb, 40 * fb])
+    df = pd.DataFrame(rows)
+    from pipeline.nav.metrics import geometric_table1, paired_log_ratio
+
+    g = geometric_table1(df, "drl1")
+    d = [0.0, np.log(2.0)]  # per-seed mean log ratios
+    half = 12.706205 * np.std(d, ddof=1) / np.sqrt(2)  # t(0.975, 1)
+    assert g.loc["il2", "mean"] == pytest.approx(100 * np.sqrt(2.0))  # exp(mean of 0 and log 2)
+    assert (g.loc["il2", "mean_lo"], g.loc["il2", "mean_hi"]) == pytest.approx(
+        (100 * np.exp(np.mean(d) - half), 100 * np.exp(np.mean(d) + half)), rel=1e-6)
+    assert g.loc["drl1", "mean"] == pytest.approx(100.0) and g.loc["il2", "seeds"] == 2
+    assert table1(df, "drl1").loc["il2", "mean"] == pytest.approx(((200 + 50) / 2 + (400 + 100) / 2) / 2)
+    # scene b's std is 0 on both sides: its log ratio is undefined, so it is left out and named
+    assert g.loc["il2", "std"] == pytest.approx(100 * 2 ** 1.5)  # scene a's alone: ratios 2 and 4
+    assert ("il2", 0, "b", "std") in g.attrs["dropped"] and "log scale" in g.attrs["interval"]
+    # the paired comparison without the baseline: IL 2 / DRL 1 directly, same numbers on the log scale
+    m, lo, hi, n = paired_log_ratio(df, "il2", "drl1", "mean")
+    assert (m, n) == (pytest.approx(np.log(2.0) / 2), 2)
+    assert (lo, hi) == pytest.approx((np.mean(d) - half, np.mean(d) + half), rel=1e-6)
+    assert paired_log_ratio(df, "il2", "nope")[3] == 0
+
+
+def test_paired_claims_decide_where_marginal_intervals_overlap():
+    """IL 2 and DRL 2 swing together across seeds while DRL 1 does not: normalised by DRL 1 their
+    t-intervals overlap (inconclusive by the arithmetic rule); the paired log ratio IL 2 / DRL 2
+    is 0.8 in every seed (reproduced)."""
+    from pipeline.nav.report import claims, paired_claims
+
+    rows = []
+    for seed, scale in enumerate([1.0, 3.0, 0.4]):
+        rows += _records("drl1", seed, "a", [10, 30])
+        for sched, f in (("drl2", 1.0), ("il2", 0.8)):
+            rows += _records(sched, seed, "a", [10 * scale * f, 30 * scale * f])
+    df = pd.DataFrame(rows)
+    paired = {c["claim"]: c for c in paired_claims(df)}
+    marginal = {c["claim"]: c["verdict"] for c in claims(table1(df, "drl1"), {"drl2": 3, "il2": 3})}
+    beats = "IL 2 beats DRL 2 in average steps"
+    assert marginal[beats] == "inconclusive"
+    assert paired[beats]["verdict"] == "reproduced" and "0.80 [0.80, 0.80] (3 seeds)" in paired[beats]["ours"]
+    assert paired["IL 1 is worse than DRL 1"]["verdict"] == "not run"
+    # the other way round is "not reproduced"; one seed decides nothing
+    flipped = df.assign(schedule=df.schedule.replace({"il2": "drl2", "drl2": "il2"}))
+    assert {c["claim"]: c for c in paired_claims(flipped)}[beats]["verdict"] == "not reproduced"
+    assert {c["verdict"] for c in paired_claims(df[df.seed == 0]) if c["ours"] != "-"} == {"inconclusive"}
+
+
+@pytest.mark.parametrize("factors,expected", [((1.04, 1.06, 1.05), "reproduced"), ((1.5, 1.6, 1.7), "not reproduced"),
+                                              ((0.7, 1.0, 1.4), "inconclusive")])
+def test_paired_close_to_uses_the_equivalence_band_on_the_log_scale(factors, expected):
+    from pipeline.nav.report import paired_claims
+
+    rows = []
+    for seed, f in enumerate(factors):
+        rows += _records("drl1", seed, "a", [10 * (seed + 1), 20]) + _records("il1_drl1", seed, "a", [10 * (seed + 1) * f, 20 * f])
+    got = {c["claim"]: c["verdict"] for c in paired_claims(pd.DataFrame(rows))}
+    assert got["IL 1 + DRL 1 is close to DRL 1 (within 15%)"] == expected
