@@ -55,17 +55,19 @@ def _dvc(repo: Path, *args: str) -> str:
     return proc.stdout
 
 
-# The graph CI runs: the smoke profile with one DAgger schedule of three (the one the plots draw), two USV setups of four
-# (both action types, both observation kinds) and two ablations of nine. Every kind of stage
-# still runs, in about half the time of the whole smoke graph; each schedule, setup and ablation
-# has its own unit tests.
+# The graph CI runs: the smoke profile with one DAgger schedule of three (the one the plots
+# draw), one USV setup of four (the ablations run on it too, so that they are compared with its
+# defaults) and two ablations of nine. Every kind of stage still runs, in about half the time of
+# the whole smoke graph; each schedule and ablation has its own unit tests, and
+# tests/usv/test_stages.py trains and evaluates all four setups (both action types, both
+# observation kinds) through the same stage functions.
 SMOKE = ("profile=smoke", "train.schedule_names=[drl1,il1,drl2,il2,drl1_il1,il1_drl1,dagger1]",
-         "usv.setups=[gaussian_positional,categorical_radar]",
+         "usv.setups=[gaussian_positional]", "usv.ablations.setups=[gaussian_positional]",
          *(f"~usv.ablations.variants.{v}" for v in ("gail_no_absorbing", "gail_demo_gap", "trpo_unnormalised",
                                                     "trpo_no_absorbing", "gail_inertia_current",
                                                     "gail_from_scratch", "gail_grad_penalty")))
 SCHEDULES = {"drl1", "il1", "drl2", "il2", "drl1_il1", "il1_drl1", "dagger1"}  # dvc.yaml's overlays draw these
-SETUPS = ("gaussian_positional", "categorical_radar")
+SETUPS = ("gaussian_positional",)
 
 
 def _smoke(*overrides: str) -> list[str]:
