@@ -3,6 +3,7 @@
     python -m pipeline.launch --jobs 8 --cluster slurm --partition gpu   # a SLURM cluster
     python -m pipeline.launch --jobs 2                                   # local processes
     python -m pipeline.launch --dry-run                                  # print the waves only
+    python -m pipeline.launch --jobs 2 report                            # only what `report` needs
 
 ``dvc repro`` holds one repository lock and runs one stage at a time. This launcher:
 
@@ -72,13 +73,30 @@ def downstream_closure(upstream: Mapping[str, Iterable[str]], stale: Iterable[st
     for s, ups in upstream.items():
         for u in ups:
             down.setdefault(u, set()).add(s)
-    seen, stack = set(), list(stale)
+    return _reachable(down, stale)
+
+
+def _reachable(edges: Mapping[str, Iterable[str]], start: Iterable[str]) -> set[str]:
+    """``start`` and every stage reached from it along ``edges``."""
+    seen, stack = set(), list(start)
     while stack:
         s = stack.pop()
         if s not in seen:
             seen.add(s)
-            stack.extend(down.get(s, ()))
+            stack.extend(edges.get(s, ()))
     return seen
+
+
+def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) -> set[str]:
+    """``targets`` and every stage they read from, transitively (what ``dvc repro TARGETS`` runs);
+    an unknown stage name is one :class:`LaunchError` listing a few valid ones."""
+    targets = list(targets)
+    unknown = [t for t in targets if t not in upstream]
+    if unknown:
+        valid = sorted(upstream)
+        raise LaunchError(f"stage {unknown[0]!r} is not in dvc.yaml; valid: {', '.join(valid[:8])}"
+                          + (f" ... ({len(valid)} stages; `dvc stage list`)" if len(valid) > 8 else ""))
+    return _reachable(upstream, targets)
 
 
 def stage_graph(repo: Path) -> dict[str, list[str]]:
@@ -180,9 +198,10 @@ def make_executor(cluster: str, folder: Path, *, jobs: int, threads: int, timeou
 
 def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, threads: int | None = None,
            timeout_min: int = 240, partition: str | None = None, extra: Sequence[str] = (),
-           dry_run: bool = False, log=print) -> dict:
+           dry_run: bool = False, targets: Sequence[str] = (), log=print) -> dict:
     """Run the stale stages wave by wave as jobs, then a final ``dvc repro`` in ``repo``; returns
-    the waves, each job's result and the final repro's output."""
+    the waves, each job's result and the final repro's output. With ``targets``, only what those
+    stages need, as ``dvc repro TARGETS`` would."""
     repo = repo.resolve()
     if jobs < 1:
         raise LaunchError(f"--jobs: {jobs}; expected a positive number of concurrent jobs")
@@ -192,6 +211,8 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
         raise LaunchError(f"{repo}: no dvc.yaml; run the launcher from the repository root")
     graph = stage_graph(repo)
     todo = downstream_closure(graph, stale_stages(repo))
+    if targets:
+        todo &= needed_for(graph, targets)
     plan = waves(graph, todo)
     log(f"{len(todo)} stages to run in {len(plan)} waves: " + "; ".join(f"{i}: {len(w)}" for i, w in enumerate(plan)))
     if dry_run:
@@ -229,7 +250,7 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
                                       + res["tail"].strip().splitlines()[-1])
     env = dict(os.environ, PYGLET_HEADLESS="true")
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    final = _dvc(repo, "repro", env=env)
+    final = _dvc(repo, "repro", *targets, env=env)
     restored = re.findall(r"Stage '([^']+)' is cached - skipping run", final)
     ran = re.findall(r"Running stage '([^']+)'", final)
     log(f"final dvc repro in {repo}: {len(restored)} stages restored from the run-cache, {len(ran)} run"
@@ -247,10 +268,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout-min", type=int, default=240, help="wall-clock limit per job in minutes")
     ap.add_argument("--workdir", type=Path, help="worktrees and submitit logs (default: beside the repository)")
     ap.add_argument("--dry-run", action="store_true", help="print the waves and exit")
+    ap.add_argument("targets", nargs="*", metavar="STAGE",
+                    help="bring only these stages up to date, with what they need (default: every stage)")
     args = ap.parse_args(argv)
     try:
         launch(Path("."), jobs=args.jobs, cluster=args.cluster, workdir=args.workdir, threads=args.threads,
-               timeout_min=args.timeout_min, partition=args.partition, extra=args.slurm, dry_run=args.dry_run)
+               timeout_min=args.timeout_min, partition=args.partition, extra=args.slurm, dry_run=args.dry_run,
+               targets=args.targets)
     except LaunchError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

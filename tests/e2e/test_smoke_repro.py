@@ -462,17 +462,17 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
     # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every train
     # stage from the run-cache and leaves nothing stale
-    # a smaller graph than the smoke profile's (two schedules, one USV setup) whose cache is the
-    # smoke run's, as a team's shared cache would be: the jobs of stages with the smoke run's params
-    # restore them from its run-cache, the others (the generalisation study of drl1, the ablation
-    # on one setup, the reports) compute in theirs; the test is about the mechanism
+    # a smaller graph than the smoke profile's (two schedules) whose cache is the smoke run's, as a
+    # team's shared cache would be, fanned out for one target (the navigation report, whose `models`
+    # dep holds the USV policies too, but not the USV evaluation, ablations or report): the jobs of stages with the smoke run's params restore them from its run-cache, the
+    # others (the generalisation study of drl1, the report) compute in theirs; the test is about
+    # the mechanism
     reference, _ = smoke_repo
     repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), (
-        "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1", "usv.setups=[gaussian_positional]",
-        "usv.ablations.setups=[gaussian_positional]", "~usv.ablations.variants.gail_outcome_absorbing"))
+        "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1"))
     _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
-                           "--workdir", str(tmp_path_factory.mktemp("fanout_work"))],
+                           "--workdir", str(tmp_path_factory.mktemp("fanout_work")), "report"],
                           cwd=repo, env=_env(), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     log = proc.stdout
@@ -481,6 +481,7 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
     assert "train@" not in final, final  # no train stage ran in the main workspace
     assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # >= the 2 train stages
-    status = _dvc(repo, "status")
+    assert not any(f" {s}" in log for s in ("usv_evaluate", "usv_ablation", "usv_report")), log[-3000:]
+    status = _dvc(repo, "status", "--with-deps", "report")
     assert "changed" not in status, status
     assert json.loads((repo / "reports/metrics.json").read_text())["claims_total"] == 6

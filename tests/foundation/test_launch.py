@@ -2,7 +2,7 @@
 
 import pytest
 
-from pipeline.launch import LaunchError, downstream_closure, launch, waves
+from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, waves
 
 # scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report
 GRAPH = {
@@ -27,6 +27,17 @@ def test_only_stale_stages_and_their_downstream_run():
     # stages outside the set do not hold a wave back: train@b goes first
     assert waves(GRAPH, todo) == [["train@b"], ["evaluate@b"], ["report"]]
     assert downstream_closure(GRAPH, []) == set() and waves(GRAPH, []) == []
+
+
+def test_targets_keep_only_the_stale_stages_they_need():
+    # everything stale; `report` needs the navigation chain and not the USV stages
+    assert needed_for(GRAPH, ["report"]) == set(GRAPH) - {"usv_demos", "usv_train"}
+    assert needed_for(GRAPH, ["evaluate@b", "usv_train"]) == {"scenes", "splits", "experts", "datasets", "train@b",
+                                                               "evaluate@b", "usv_demos", "usv_train"}
+    todo = downstream_closure(GRAPH, ["train@b", "usv_demos"]) & needed_for(GRAPH, ["evaluate@b"])
+    assert todo == {"train@b", "evaluate@b"}
+    with pytest.raises(LaunchError, match="stage 'evaluate@c' is not in dvc.yaml; valid: datasets, evaluate@a"):
+        needed_for(GRAPH, ["evaluate@c"])
 
 
 def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
