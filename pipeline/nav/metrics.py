@@ -252,13 +252,13 @@ GEOMETRIC_INTERVAL = ("geometric mean over seeds of each seed's mean over scenes
                       "ratios x 100")
 
 
-def _log_stats(df: pd.DataFrame, failures: str) -> tuple[list[str], list, list[str], np.ndarray]:
-    """log of :func:`_over_targets`' statistics [schedule, seed, scene, stat]; NaN where a value
-    is missing or not positive (a log ratio needs both sides > 0)."""
+def _log_stats(df: pd.DataFrame, failures: str) -> tuple[list[str], list, list[str], np.ndarray, np.ndarray]:
+    """:func:`_over_targets`' statistics [schedule, seed, scene, stat] and their logs, NaN where a
+    value is missing or not positive (a log ratio needs both sides > 0)."""
     scheds, seeds, scenes, grid = _target_grid(df, failures)
     stats = _over_targets(grid)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return scheds, seeds, scenes, np.where(stats > 0, np.log(np.where(stats > 0, stats, 1.0)), np.nan)
+        return scheds, seeds, scenes, stats, np.where(stats > 0, np.log(np.where(stats > 0, stats, 1.0)), np.nan)
 
 
 def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
@@ -267,7 +267,7 @@ def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
     log(a's ``stat`` / b's ``stat``) on the same seed and scene (both trained and evaluated on the
     same split), then the mean and Student-t 95% interval of those per-seed values, and the number
     of seeds. exp() of the three is the geometric-mean ratio a / b and its interval."""
-    scheds, _, _, logs = _log_stats(df, failures)
+    scheds, _, _, _, logs = _log_stats(df, failures)
     if a not in scheds or b not in scheds:
         return float("nan"), float("nan"), float("nan"), 0
     j = STATS.index(stat)
@@ -283,7 +283,7 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
     with a value; ``failure_rate`` as in :func:`table1`. ``attrs``: ``interval`` (the method) and
     ``dropped``: the (schedule, seed, scene, stat) cells left out for a missing or zero value on
     either side, which :func:`table1` names only for the baseline's zeros."""
-    scheds, seeds, scenes, logs = _log_stats(df, failures)
+    scheds, seeds, scenes, stats, logs = _log_stats(df, failures)
     if baseline not in scheds:
         raise ValueError(f"the baseline schedule '{baseline}' has no evaluation records")
     b = scheds.index(baseline)
@@ -299,7 +299,7 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
     table["seeds"] = np.isfinite(per_seed[:, :, STATS.index("mean")]).sum(1)
     fr = (1.0 - df["success"].astype(float)).groupby([df["schedule"], df["seed"], df["scene"]]).mean()
     table["failure_rate"] = fr.groupby(level=["schedule", "scene"]).mean().groupby(level="schedule").mean()
-    present = np.isfinite(_over_targets(_target_grid(df, failures)[3]))
+    present = np.isfinite(stats)
     dropped = [(scheds[i], seeds[k], scenes[c], STATS[j]) for i, k, c, j in zip(*np.nonzero(np.isnan(diff)))
                if present[i, k, c].any() and present[b, k, c].any()]
     if order is not None:

@@ -218,17 +218,14 @@ def paired_claims(records: pd.DataFrame, *, failures: str = "cap") -> list[dict[
         if n == 0:
             out.append({"claim": text, "study": study, "ours": "-", "verdict": "not run"})
             continue
-        ours = f"{label(a)} / {label(b)} = {math.exp(m):.2f} [{math.exp(lo):.2f}, {math.exp(hi):.2f}] ({n} seed{'s' if n > 1 else ''})"
+        ratio = tuple(math.exp(x) for x in (m, lo, hi))
+        ours = f"{label(a)} / {label(b)} = {ratio[0]:.2f} [{ratio[1]:.2f}, {ratio[2]:.2f}] ({n} seed{'s' if n > 1 else ''})"
         if n < 2:
             v = "inconclusive"
-        elif less is None:
-            inside = math.log(0.85) <= lo and hi <= math.log(1.15)
-            outside = hi < math.log(0.85) or lo > math.log(1.15)
-            v = "reproduced" if inside else "not reproduced" if outside else "inconclusive"
-        else:
-            below, above = hi < 0.0, lo > 0.0
-            v = "reproduced" if (below and less) or (above and not less) else \
-                "not reproduced" if below or above else "inconclusive"
+        elif less is None:  # the ratio's interval against the band 1 +- 15%
+            v = close_verdict(ratio, target=1.0)
+        else:  # the log ratio's interval against the point 0
+            v = verdict((m, lo, hi), (0.0, 0.0, 0.0), less=less)
         out.append({"claim": text, "study": study, "ours": ours, "verdict": v})
     return out
 

@@ -103,12 +103,11 @@ def code_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def config_hash(schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet,
-                bc_data: Sequence[BCDataset] = ()) -> str:
-    """What a checkpoint must agree with to be resumed: the schedule, config and seed, every input
-    the training reads (features, graph, training targets and their distances, BC samples) and the
-    training code itself."""
-    return _hash({"schedule": dataclasses.asdict(schedule), **_run_inputs(cfg, seed, scenes, bc_data)})
+def config_hash(schedule: Schedule, inputs: dict[str, Any]) -> str:
+    """What a checkpoint must agree with to be resumed: the schedule and :func:`_run_inputs` (the
+    config and seed, every input the training reads: features, graph, training targets and their
+    distances, BC samples; and the training code itself)."""
+    return _hash({"schedule": dataclasses.asdict(schedule), **inputs})
 
 
 def _run_inputs(cfg: TrainConfig, seed: int, scenes: SceneSet, bc_data: Sequence[BCDataset]) -> dict[str, Any]:
@@ -123,13 +122,12 @@ def _hash(blob: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def prefix_hash(schedule: Schedule, k: int, cfg: TrainConfig, seed: int, scenes: SceneSet,
-                bc_data: Sequence[BCDataset] = (), monitored: bool = False) -> str:
+def prefix_hash(schedule: Schedule, k: int, inputs: dict[str, Any], monitored: bool) -> str:
     """What the state after the first ``k`` phases of ``schedule`` depends on: those phases (not
-    the schedule's name or its later phases), its scenes, and what :func:`config_hash` covers
-    besides; ``monitored``: whether a monitor measured them (its records are part of the state)."""
+    the schedule's name or its later phases), its scenes, :func:`_run_inputs`, and whether a monitor
+    measured them (its records are part of the state)."""
     return _hash({"phases": [dataclasses.asdict(p) for p in schedule.phases[:k]], "schedule_scenes": list(schedule.scenes),
-                  "monitored": monitored, **_run_inputs(cfg, seed, scenes, bc_data)})
+                  "monitored": monitored, **inputs})
 
 
 def write_end_state(path: str | os.PathLike, result: "RunResult") -> None:
@@ -234,7 +232,8 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     rng = np.random.default_rng(int(seed))
     model = SiameseActorCritic(scenes.feature_dim, scenes.names, cfg.hidden, generator=gen)
     model.matmul_dtype = matmul_dtype_of(cfg.matmul_dtype)
-    chash = config_hash(schedule, cfg, seed, scenes, bc_data)
+    inputs = _run_inputs(cfg, seed, scenes, bc_data)  # digested once, for the resume and the prefix hashes
+    chash = config_hash(schedule, inputs)
     resume_path = Path(resume_path) if resume_path is not None else None
     ck: dict[str, Any] | None = None
     if resume_path is not None and resume_path.exists():
@@ -246,7 +245,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
     resumed = ck is not None
     continued_from = None
     if ck is None and start_from is not None:
-        ck = read_start_state(Path(start_from), schedule, cfg, seed, scenes, bc_data, monitor is not None)
+        ck = read_start_state(Path(start_from), schedule, inputs, monitor is not None)
         continued_from = str(start_from)
     history: list[dict[str, Any]] = ck["history"] if ck else []
     quality: list[dict[str, Any]] = ck.get("quality", []) if ck else []
@@ -270,6 +269,12 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
             on_quality(rec)
     if points and not quality:
         measure(0, schedule.phases[0].algorithm, 0.0)
+
+    def snapshot(phase_state: dict[str, Any] | None, next_phase: int) -> dict[str, Any]:
+        return {"config_hash": chash, "phase_index": next_phase, "phase_state": phase_state,
+                "model": model.state_dict(), "torch_generator": gen.get_state(),
+                "numpy_generator": rng.bit_generator.state, "history": history, "phases": phase_records,
+                "global_frames": global_frames, "quality": quality, "seconds_done": seconds_done}
 
     for pi in range(start_phase, len(schedule.phases)):
         phase = schedule.phases[pi]
@@ -308,12 +313,6 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
 
         def done() -> bool:
             return frames >= phase.frames if phase.frames is not None else elapsed() >= phase.seconds
-
-        def snapshot(phase_state: dict[str, Any] | None, next_phase: int) -> dict[str, Any]:
-            return {"config_hash": chash, "phase_index": next_phase, "phase_state": phase_state,
-                    "model": model.state_dict(), "torch_generator": gen.get_state(),
-                    "numpy_generator": rng.bit_generator.state, "history": history, "phases": phase_records,
-                    "global_frames": global_frames, "quality": quality, "seconds_done": seconds_done}
 
         while not done():
             if anneal:
@@ -371,19 +370,15 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         if resume_path is not None:
             write_checkpoint(resume_path, snapshot(None, pi + 1))
     n = len(schedule.phases)
-    end_state = {"config_hash": chash, "phase_index": n, "phase_state": None, "model": model.state_dict(),
-                 "torch_generator": gen.get_state(), "numpy_generator": rng.bit_generator.state, "history": history,
-                 "phases": phase_records, "global_frames": global_frames, "quality": quality,
-                 "seconds_done": seconds_done,
-                 "prefix_hash": prefix_hash(schedule, n, cfg, seed, scenes, bc_data, monitor is not None)}
+    end_state = {**snapshot(None, n), "prefix_hash": prefix_hash(schedule, n, inputs, monitor is not None)}
     return RunResult(model=model, phases=phase_records, history=history, resumed=resumed, quality=quality,
                      end_state=end_state, continued_from=continued_from)
 
 
-def read_start_state(path: Path, schedule: Schedule, cfg: TrainConfig, seed: int, scenes: SceneSet,
-                     bc_data: Sequence[BCDataset], monitored: bool) -> dict[str, Any]:
-    """The end state in ``path`` if it was written after the first phases of ``schedule`` (same
-    config, seed, inputs, code and monitoring); otherwise one :class:`InputError` naming it."""
+def read_start_state(path: Path, schedule: Schedule, inputs: dict[str, Any], monitored: bool) -> dict[str, Any]:
+    """The end state in ``path`` if it was written after the first phases of ``schedule`` with the
+    same :func:`_run_inputs` (config, seed, scene data, BC samples, code) and monitoring; otherwise
+    one :class:`InputError` naming it."""
     from pipeline.common.errors import InputError
 
     if not path.is_file():
@@ -393,9 +388,8 @@ def read_start_state(path: Path, schedule: Schedule, cfg: TrainConfig, seed: int
         raise InputError(f"{path}: not the end state of a training run (written by write_end_state)")
     k = int(state["phase_index"])
     if not 0 < k <= len(schedule.phases) or \
-            state["prefix_hash"] != prefix_hash(schedule, k, cfg, seed, scenes, bc_data, monitored):
+            state["prefix_hash"] != prefix_hash(schedule, k, inputs, monitored):
         raise InputError(f"{path}: written after {k} phases that are not the first {k} of schedule "
-                         f"{schedule.name!r} with this config, seed {seed}, inputs and code; train from scratch "
-                         f"or from the end state of a schedule its phases begin with")
-    state["phase_state"] = None
+                         f"{schedule.name!r} with this config, seed {inputs['seed']}, inputs and code; train from "
+                         f"scratch or from the end state of a schedule its phases begin with")
     return state

@@ -59,15 +59,16 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     aggregation = str(get(params, "report.aggregation"))
     if aggregation not in AGGREGATIONS:
         raise ConfigError(f"report.aggregation: {aggregation!r}; valid: {', '.join(AGGREGATIONS)}")
-    table = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
-    table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
+    arithmetic = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
     fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
-    claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
-    arithmetic = table
     if aggregation == "geometric":  # the log scale leads; the arithmetic table is shown beside it
         table = geometric_table1(records, BASELINE, order=order, failures=reading)
         table_other = geometric_table1(records, BASELINE, order=order, failures=other)
         claims = rp.paired_claims(records, failures=reading)
+    else:
+        table = arithmetic
+        table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
+        claims = rp.claims(table, records.groupby("schedule")["seed"].nunique().to_dict())
     summaries = read_summaries(root / EVALUATIONS, schedules, seeds)
     training = read_training(root / MODELS, schedules, seeds)
     phases = training_phases(training)
