@@ -19,6 +19,7 @@ stages:
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/gail.py
       - pipeline/nav/algorithms/registry.py
       - pipeline/nav/checks.py
       - pipeline/nav/datasets.py
@@ -26,6 +27,7 @@ stages:
       - pipeline/nav/evaluation.py
       - pipeline/nav/metrics.py
       - pipeline/nav/model.py
+      - pipeline/nav/optim.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
@@ -192,12 +194,14 @@ stages:
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/gail.py
       - pipeline/nav/algorithms/registry.py
       - pipeline/nav/curves.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py
       - pipeline/nav/model.py
+      - pipeline/nav/optim.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
@@ -222,6 +226,7 @@ stages:
       - train.drl
       - train.bc
       - train.dagger
+      - train.gail
       - train.log_every_updates
     outs:
       - models/${item.schedule}/seed${item.seed}/model.pt
@@ -340,6 +345,7 @@ stages:
       - pipeline/nav/algorithms/a2c.py
       - pipeline/nav/algorithms/bc.py
       - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/gail.py
       - pipeline/nav/algorithms/registry.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
@@ -348,6 +354,7 @@ stages:
       - pipeline/nav/generalisation.py
       - pipeline/nav/metrics.py
       - pipeline/nav/model.py
+      - pipeline/nav/optim.py
       - pipeline/nav/records.py
       - pipeline/nav/report.py
       - pipeline/nav/splits.py

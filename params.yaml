@@ -118,6 +118,19 @@ train:
     beta_decay: 0.5
     max_episode_steps: 200
     seed_with_dataset: true
+  gail:
+    lr: 0.001
+    anneal_lr: false
+    reward_form: negative
+    reward_scale: 0.1
+    logit_clip: 5.0
+    d_lr: 0.0003
+    d_hidden: 256
+    d_batch: 2048
+    d_updates: 1
+    forms:
+    - current
+    - path
 schedules:
   drl1:
     phases:

@@ -22,7 +22,8 @@ from pathlib import Path
 import torch
 import yaml
 
-from pipeline.nav.algorithms.a2c import A2C, linear_lr
+from pipeline.nav.algorithms.a2c import A2C
+from pipeline.nav.optim import linear_lr
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.nav.quality import summarise, training_target_probe
 from pipeline.nav.schedule import train_config

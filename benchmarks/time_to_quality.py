@@ -36,7 +36,8 @@ import torch
 import torch.multiprocessing as mp
 import yaml
 
-from pipeline.nav.algorithms.a2c import A2C, clip_gradients, linear_lr, per_worker_loss
+from pipeline.nav.algorithms.a2c import A2C, per_worker_loss
+from pipeline.nav.optim import clip_gradients, linear_lr
 from pipeline.nav.algorithms.bc import BC, optimal_action_rate
 from pipeline.nav.datasets import read_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet

@@ -19,7 +19,8 @@ import time
 import numpy as np
 import torch
 
-from pipeline.nav.algorithms.a2c import A2C, A2CConfig, RMSPropConfig, ZhuRMSProp, per_worker_loss
+from pipeline.nav.algorithms.a2c import A2C, A2CConfig, per_worker_loss
+from pipeline.nav.optim import RMSPropConfig, ZhuRMSProp
 from pipeline.nav.algorithms.bc import BC, BCConfig
 from pipeline.nav.datasets import build_bc_dataset
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet

@@ -74,3 +74,14 @@ dagger:                               # DAgger (pipeline/nav/algorithms/dagger.p
   beta_decay: 0.5                     # beta_i = beta0 * beta_decay^i
   max_episode_steps: 200              # a rollout episode restarts here
   seed_with_dataset: true             # the aggregate starts as the BC dataset
+gail:                                 # GAIL (pipeline/nav/algorithms/gail.py): train.drl's actor-critic on a discriminator's reward
+  lr: 1.0e-3                          # the policy's lr (agents, rollout, optimiser: train.drl)
+  anneal_lr: false
+  reward_form: negative               # negative: log D (<= 0; reaching the target ends the episode) | positive: -log(1 - D) | logit
+  reward_scale: 0.1
+  logit_clip: 5.0
+  d_lr: 3.0e-4                        # the discriminator's Adam
+  d_hidden: 256
+  d_batch: 2048                       # rollout frames (and as many expert samples) per discriminator step
+  d_updates: 1                        # discriminator steps per update
+  forms: [current, path]              # the BC dataset's states are the expert's samples

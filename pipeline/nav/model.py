@@ -42,7 +42,7 @@ NUM_ACTIONS = 4
 HISTORY = 4
 
 
-def _uniform_linear(fan_in: int, fan_out: int) -> nn.Linear:
+def uniform_linear(fan_in: int, fan_out: int) -> nn.Linear:
     layer = nn.Linear(fan_in, fan_out)
     bound = 1.0 / math.sqrt(fan_in)
     nn.init.uniform_(layer.weight, -bound, bound)
@@ -55,9 +55,9 @@ class SceneHead(nn.Module):
 
     def __init__(self, hidden: int) -> None:
         super().__init__()
-        self.fc = _uniform_linear(hidden, hidden)
-        self.policy = _uniform_linear(hidden, NUM_ACTIONS)
-        self.value = _uniform_linear(hidden, 1)
+        self.fc = uniform_linear(hidden, hidden)
+        self.policy = uniform_linear(hidden, NUM_ACTIONS)
+        self.value = uniform_linear(hidden, 1)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         h = torch.relu(self.fc(x))
@@ -99,8 +99,8 @@ class SiameseActorCritic(nn.Module):
 
     def _build(self) -> None:
         d, h = self.feature_dim, self.hidden
-        self.siamese = _uniform_linear(HISTORY * d, h)
-        self.fusion = _uniform_linear(2 * h, h)
+        self.siamese = uniform_linear(HISTORY * d, h)
+        self.fusion = uniform_linear(2 * h, h)
         self.heads = nn.ModuleList(SceneHead(h) for _ in self.scene_names)
 
     # -- the shortcut ---------------------------------------------------------------------------

@@ -19,11 +19,13 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Mapping, Sequence
 
 from pipeline.common.params import ConfigError, build_dataclass, reject_unknown_keys
-from pipeline.nav.algorithms.a2c import A2CConfig, RMSPropConfig
+from pipeline.nav.algorithms.a2c import A2CConfig
 from pipeline.nav.algorithms.bc import BCConfig
 from pipeline.nav.algorithms.dagger import DAggerConfig
+from pipeline.nav.algorithms.gail import GAILConfig
 from pipeline.nav.algorithms.registry import ALGORITHMS, ALIASES, canonical
 from pipeline.nav.env import EnvConfig
+from pipeline.nav.optim import RMSPropConfig
 from pipeline.nav.quality import MonitorConfig
 
 BUDGET_KINDS = ("frames", "units", "seconds")
@@ -132,6 +134,7 @@ class TrainConfig:
     drl: A2CConfig = A2CConfig()
     bc: BCConfig = BCConfig()
     dagger: DAggerConfig = DAggerConfig()
+    gail: GAILConfig = GAILConfig()
 
 
 def train_config(data: Mapping[str, Any] | None, where: str = "train") -> TrainConfig:
@@ -142,4 +145,4 @@ def train_config(data: Mapping[str, Any] | None, where: str = "train") -> TrainC
 
 
 __all__ = ["ALGORITHMS", "BUDGET_KINDS", "Phase", "Schedule", "parse_schedule", "TrainConfig", "train_config",
-           "RMSPropConfig", "A2CConfig", "BCConfig", "EnvConfig"]
+           "RMSPropConfig", "A2CConfig", "BCConfig", "EnvConfig", "GAILConfig"]

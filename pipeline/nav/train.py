@@ -35,11 +35,11 @@ import numpy as np
 import torch
 
 from pipeline.common.io import UnsafeFile, first_line, load_torch, save_torch
-from pipeline.nav.algorithms.a2c import linear_lr
 from pipeline.nav.algorithms.registry import ALGORITHMS, LOGGED, Trainer, check_update
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.nav.optim import linear_lr
 from pipeline.nav.schedule import Schedule, TrainConfig
 
 
@@ -188,7 +188,7 @@ def write_checkpoint(path: Path, state: dict[str, Any]) -> None:
 
 def _aggregate(buf: list[dict[str, Any]], algorithm: str) -> dict[str, Any]:
     rec: dict[str, Any] = {}
-    for k in LOGGED:
+    for k in (*LOGGED, *ALGORITHMS[algorithm].logged):
         vals = [b[k] for b in buf if k in b]
         if vals:
             rec[k] = float(np.mean(vals))

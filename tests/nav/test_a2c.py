@@ -4,18 +4,8 @@ import math
 
 import torch
 
-from pipeline.nav.algorithms.a2c import (
-    A2C,
-    A2CConfig,
-    RMSPropConfig,
-    ZhuRMSProp,
-    a2c_loss,
-    clip_gradients,
-    linear_lr,
-    make_optimizer,
-    nstep_returns,
-    optimizer_step,
-)
+from pipeline.nav.algorithms.a2c import A2C, A2CConfig, a2c_loss, nstep_returns
+from pipeline.nav.optim import RMSPropConfig, ZhuRMSProp, clip_gradients, linear_lr, make_optimizer, optimizer_step
 from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
 from pipeline.nav.model import SiameseActorCritic
 from tests.nav.conftest import corridor_scene

@@ -128,13 +128,13 @@ def test_bad_dagger_settings_are_named(bad, needle):
         DAgger(model, ss, data, DAggerConfig(**bad), np.random.default_rng(0), torch.Generator())
 
 
-@pytest.mark.parametrize("name", ["drl", "bc", "dagger"])
+@pytest.mark.parametrize("name", ["drl", "bc", "dagger", "gail"])
 def test_every_registered_algorithm_trains_a_phase(name):
     """Each registry entry is reachable from a schedule and runs: one short phase, a record of it,
     and the weights move."""
     from pipeline.nav.algorithms.registry import ALGORITHMS
 
-    assert set(ALGORITHMS) == {"drl", "bc", "dagger"}
+    assert set(ALGORITHMS) == {"drl", "bc", "dagger", "gail"}
     _, ss, data = setup()
     s = parse_schedule("x", {"phases": [{"algorithm": name, "budget": {"frames": 256}}]}, frames_per_unit=40000,
                        all_scenes=["grid"])

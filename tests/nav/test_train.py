@@ -43,7 +43,7 @@ def same(a, b):
 
 
 @pytest.mark.parametrize("phases,needle", [
-    ([{"algorithm": "ppo", "budget": {"frames": 10}}], "valid: a2c, bc, dagger, drl, il"),
+    ([{"algorithm": "ppo", "budget": {"frames": 10}}], "valid: a2c, bc, dagger, drl, gail, il"),
     ([{"algorithm": "drl"}], "needs a budget, one of: frames, units, seconds"),
     ([{"algorithm": "drl", "budget": {"frames": -5}}], "must be a finite positive number"),
     ([{"algorithm": "bc", "budget": {"hours": 1}}], "exactly one of frames, units, seconds"),

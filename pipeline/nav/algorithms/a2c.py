@@ -30,43 +30,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar, Iterable, Literal, Sequence, get_args
+from typing import Any, ClassVar, Literal, Sequence, get_args
 
 import torch
-from torch import nn
 
 from pipeline.nav.env import EnvConfig, NavEnv, SceneSet
 from pipeline.nav.model import SiameseActorCritic, contiguous_groups, sample_actions
+from pipeline.nav.optim import GradClip, OptimizerName, RMSPropConfig, clip_gradients, make_optimizer, optimizer_step
 
 
 # The valid values of each A2C option: declared once, as the types of A2CConfig's fields (which
 # pipeline.common.params checks when it builds the config) and as tuples for the error messages.
 LossReduction = Literal["agent_mean", "frame_mean"]
-GradClip = Literal["global", "per_variable"]
-OptimizerName = Literal["rmsprop", "adam"]
 FirstLayer = Literal["auto", "tables", "frames"]
 LOSS_REDUCTIONS: tuple[str, ...] = get_args(LossReduction)
-GRAD_CLIPS: tuple[str, ...] = get_args(GradClip)
-OPTIMIZERS: tuple[str, ...] = get_args(OptimizerName)
 FIRST_LAYERS: tuple[str, ...] = get_args(FirstLayer)
-
-
-@dataclass(frozen=True)
-class RMSPropConfig:
-    RANGES: ClassVar[dict[str, str]] = {
-        "decay": "[0,1)", "momentum": "[0,1)", "epsilon": ">0", "init_square_avg": ">=0"
-    }
-    """the range of each number (:func:`pipeline.common.params.check_range`)"""
-    decay: float = 0.99
-    """running-average decay of the squared gradient (original 0.99)"""
-    momentum: float = 0.0
-    """momentum (original 0)"""
-    epsilon: float = 0.1
-    """added to the running average (original 0.1)"""
-    eps_inside_sqrt: bool = True
-    """original: g / sqrt(ms + eps); False gives torch's g / (sqrt(ms) + eps)"""
-    init_square_avg: float = 1.0
-    """initial running average (original 1.0; torch uses 0)"""
 
 
 @dataclass(frozen=True)
@@ -126,53 +104,7 @@ class A2CConfig:
     :class:`RMSPropConfig`'s defaults, does)"""
 
 
-class ZhuRMSProp(torch.optim.Optimizer):
-    """The original code's RMSProp (TF RMSPropApplier): running average initialised to
-    ``init_square_avg``, epsilon inside the square root. ``lr`` is passed per step."""
-
-    def __init__(self, params: Iterable[nn.Parameter], cfg: RMSPropConfig) -> None:
-        super().__init__(params, dict(lr=0.0))
-        self.cfg = cfg
-
-    @torch.no_grad()
-    def step(self, lr: float) -> None:  # type: ignore[override]
-        c = self.cfg
-        for group in self.param_groups:
-            for p in group["params"]:
-                if p.grad is None:
-                    continue
-                st = self.state[p]
-                if not st:
-                    st["square_avg"] = torch.full_like(p, c.init_square_avg)
-                    if c.momentum:
-                        st["momentum"] = torch.zeros_like(p)
-                ms = st["square_avg"]
-                ms.mul_(c.decay).addcmul_(p.grad, p.grad, value=1 - c.decay)
-                denom = (ms + c.epsilon).sqrt_() if c.eps_inside_sqrt else ms.sqrt().add_(c.epsilon)
-                if c.momentum:
-                    mom = st["momentum"]
-                    mom.mul_(c.momentum).addcdiv_(p.grad, denom, value=lr)
-                    p.sub_(mom)
-                else:
-                    p.addcdiv_(p.grad, denom, value=-lr)
-
-
 # -- the math, as pure functions ---------------------------------------------------------------
-
-
-def clip_gradients(params: Iterable[nn.Parameter], max_norm: float, mode: str) -> float:
-    """Clip gradients to ``max_norm`` in place; return the global norm before clipping.
-    ``per_variable`` scales each tensor whose own norm exceeds ``max_norm`` (tf.clip_by_norm)."""
-    params = [p for p in params if p.grad is not None]
-    if mode == "global":
-        return float(nn.utils.clip_grad_norm_(params, max_norm))
-    if mode != "per_variable":
-        raise ValueError(f"train.drl.grad_clip: {mode!r}; valid: {', '.join(GRAD_CLIPS)}")
-    norms = torch.stack([p.grad.detach().norm() for p in params])
-    for p, n in zip(params, norms):
-        if n > max_norm:
-            p.grad.mul_(max_norm / n)
-    return float(norms.pow(2).sum().sqrt())
 
 
 def agents_per_scene(cfg: A2CConfig, sizes: Sequence[int]) -> list[int]:
@@ -180,25 +112,6 @@ def agents_per_scene(cfg: A2CConfig, sizes: Sequence[int]) -> list[int]:
     if cfg.envs_per_state > 0:
         return [max(cfg.num_envs_per_scene, math.ceil(cfg.envs_per_state * n)) for n in sizes]
     return [cfg.num_envs_per_scene] * len(sizes)
-
-
-def make_optimizer(params: Iterable[nn.Parameter], name: str, rmsprop: RMSPropConfig, adam_eps: float,
-                   where: str) -> torch.optim.Optimizer:
-    if name == "rmsprop":
-        return ZhuRMSProp(params, rmsprop)
-    if name == "adam":
-        return torch.optim.Adam(params, lr=0.0, eps=adam_eps)
-    raise ValueError(f"{where}.optimizer: {name!r}; valid: {', '.join(OPTIMIZERS)}")
-
-
-def optimizer_step(opt: torch.optim.Optimizer, lr: float) -> None:
-    """One step at learning rate ``lr`` for either optimizer kind."""
-    if isinstance(opt, ZhuRMSProp):
-        opt.step(lr)
-    else:
-        for group in opt.param_groups:
-            group["lr"] = lr
-        opt.step()
 
 
 def nstep_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
@@ -226,11 +139,6 @@ def a2c_loss(logp_action: torch.Tensor, entropy: torch.Tensor, values: torch.Ten
     loss = policy + value_coef * value - beta * ent
     return loss, {"policy_loss": float(policy.detach()), "value_loss": float(value.detach()),
                   "entropy": float(entropy.detach().mean()), "advantage": float(adv.mean())}
-
-
-def linear_lr(lr0: float, done: float, total: float) -> float:
-    """lr annealed linearly from ``lr0`` at ``done = 0`` to 0 at ``done >= total``."""
-    return lr0 * max(0.0, 1.0 - done / total) if total > 0 else lr0
 
 
 def per_worker_loss(model: SiameseActorCritic, env: NavEnv, generator: torch.Generator, *, t_max: int = 5,
@@ -327,6 +235,7 @@ class A2C:
                 a = sample_actions(torch.softmax(logits.detach().float(), dim=1), self.gen)
                 acts.append(a)
                 step(a)
+        rewards, extra = self.rollout_rewards(hists, tgts, acts, rewards)
         with torch.no_grad(), model.precision():
             _, boot = model.heads_forward(trunk(env.history, env.target, False), self.groups)
             # the value of each cut episode's last state: its reward gets gamma V(s_cut) added
@@ -370,7 +279,16 @@ class A2C:
             gnorm = float(math.nan)
         optimizer_step(self.opt, lr)
         return {"frames": self.frames_per_update, "loss": float(loss.detach()), "grad_norm": gnorm, "lr": lr,
-                "episodes": episodes, **parts}
+                "episodes": episodes, **parts, **extra}
+
+    def rollout_rewards(self, hists: list[torch.Tensor], tgts: list[torch.Tensor], acts: list[torch.Tensor],
+                        rewards: list[torch.Tensor]) -> tuple[list[torch.Tensor], dict[str, Any]]:
+        """The rewards the update learns from, one (B,) tensor per step, and any statistics to
+        report with it. ``hists``, ``tgts``, ``acts``: each step's histories (B, 4), targets and
+        actions (global state ids); ``rewards``: the environment's (clipped when ``clip_reward``).
+        DRL keeps the environment's; :class:`~pipeline.nav.algorithms.gail.GAIL` reads them from
+        its discriminator."""
+        return rewards, {}
 
     def state_dict(self) -> dict[str, Any]:
         return {"env": self.env.state_dict(), "optimizer": self.opt.state_dict()}

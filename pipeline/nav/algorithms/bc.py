@@ -25,10 +25,10 @@ from typing import Any, ClassVar, Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.algorithms.a2c import OptimizerName, RMSPropConfig, make_optimizer, optimizer_step
 from pipeline.nav.datasets import BCDataset, Form
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
+from pipeline.nav.optim import OptimizerName, RMSPropConfig, make_optimizer, optimizer_step
 from pipeline.scenes.graph import unpack_mask
 
 

@@ -1,12 +1,14 @@
 """The navigation training algorithms, one entry each: the schedule parser, the runner, the
 training curves and the report read what an algorithm is from here.
 
-Adding an algorithm takes, today: its module under ``pipeline/nav/algorithms/`` (a
-:class:`Trainer`) and one entry in ``ALGORITHMS``; its config dataclass (with ``lr`` and
-``anneal_lr``) as a field of :class:`pipeline.nav.schedule.TrainConfig` and its section in
-``conf/train/default.yaml``;
-``train.<section>`` in the train stage's params in ``dvc.yaml``; any statistic it wants logged
-beyond :data:`LOGGED`; and a schedule in ``conf/schedule/`` that names it.
+Adding an algorithm takes its module under ``pipeline/nav/algorithms/`` (a :class:`Trainer`, with
+its config dataclass holding ``lr`` and ``anneal_lr``), one entry in ``ALGORITHMS`` (with the
+statistics it wants logged beyond :data:`LOGGED`), and its config: a field of
+:class:`pipeline.nav.schedule.TrainConfig`, its section in ``conf/train/default.yaml``, and
+``train.<section>`` in the train stage's params in ``dvc.yaml`` (where the module also joins the
+deps of the stages that import the registry; ``tests/foundation/test_dvc_deps.py`` names them).
+A schedule in ``conf/schedule/`` names it. GAIL (``gail.py``) was added so: 6 files outside the
+tests, plus the reward hook it needed once (``A2C.rollout_rewards``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import torch
 from pipeline.nav.algorithms.a2c import A2C
 from pipeline.nav.algorithms.bc import BC
 from pipeline.nav.algorithms.dagger import DAgger
+from pipeline.nav.algorithms.gail import GAIL
 
 
 LOGGED = ("loss", "policy_loss", "value_loss", "entropy", "accuracy", "lr", "grad_norm")
@@ -69,6 +72,7 @@ class Algorithm:
     episodes: bool   # its updates run episodes (lengths, returns and success are logged)
     config: str      # its section of TrainConfig (train.<config>)
     make: Callable[..., Trainer]  # (model, scenes, bc_data, cfg: TrainConfig, gen, rng) -> Trainer
+    logged: tuple[str, ...] = ()  # statistics of its updates the training log averages beyond LOGGED
 
 
 def _a2c(model, scenes, bc_data, cfg, gen: torch.Generator, rng: np.random.Generator) -> Trainer:
@@ -83,11 +87,17 @@ def _dagger(model, scenes, bc_data, cfg, gen: torch.Generator, rng: np.random.Ge
     return DAgger(model, scenes, bc_data, cfg.dagger, rng, gen)
 
 
+def _gail(model, scenes, bc_data, cfg, gen: torch.Generator, rng: np.random.Generator) -> Trainer:
+    return GAIL(model, scenes, bc_data, cfg.drl, cfg.gail, cfg.env, gen)
+
+
 ALGORITHMS: dict[str, Algorithm] = {
     "drl": Algorithm(label="DRL", colour="tab:blue", unit="frames", episodes=True, config="drl", make=_a2c),
     "bc": Algorithm(label="IL (BC)", colour="tab:orange", unit="samples", episodes=False, config="bc", make=_bc),
     "dagger": Algorithm(label="IL (DAgger)", colour="tab:green", unit="samples", episodes=False, config="dagger",
                         make=_dagger),
+    "gail": Algorithm(label="GAIL", colour="tab:purple", unit="frames", episodes=True, config="gail", make=_gail,
+                      logged=("d_loss", "d_expert", "d_policy", "gail_reward")),
 }
 ALIASES = {"a2c": "drl", "il": "bc"}  # other names a schedule may use
 
