@@ -314,6 +314,7 @@ stages:
         - pipeline/common/layout.py
         - pipeline/common/params.py
         - pipeline/common/seeding.py
+        - pipeline/nav/env.py
         - pipeline/nav/evaluation.py
         - pipeline/nav/generalisation.py
         - pipeline/nav/model.py
@@ -327,8 +328,7 @@ stages:
       params:
         - scenes.names
         - generalisation
-        - train.env.goal_reward
-        - train.env.step_reward
+        - train.env
       outs:
         - evaluations/generalisation/seed${item}
 

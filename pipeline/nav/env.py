@@ -137,6 +137,22 @@ class EnvConfig:
     """training episode cap; the original ends an episode after 5,000 steps"""
 
 
+def episode_return(cfg: EnvConfig, steps: np.ndarray, success: np.ndarray, collisions: np.ndarray,
+                   start_dist: np.ndarray, final_dist: np.ndarray) -> np.ndarray:
+    """The undiscounted return of whole episodes: the sum of :meth:`NavEnv.step`'s rewards under
+    ``cfg``, in closed form, from what the evaluator records. ``goal_reward`` on the step that
+    reaches the target and ``step_reward`` on every other; ``collision_penalty`` per blocked move;
+    ``progress_reward`` times the distance gained, which telescopes to ``start_dist -
+    final_dist`` (distances in steps to the target; both must be known)."""
+    steps = np.asarray(steps, dtype=float)
+    ret = np.where(success, cfg.goal_reward + cfg.step_reward * (steps - 1), cfg.step_reward * steps)
+    if cfg.collision_penalty:
+        ret = ret + cfg.collision_penalty * np.asarray(collisions, dtype=float)
+    if cfg.progress_reward:
+        ret = ret + cfg.progress_reward * (np.asarray(start_dist, dtype=float) - np.asarray(final_dist, dtype=float))
+    return ret
+
+
 class NavEnv:
     """``num_envs_per_scene`` agents per scene (one count for all, or one per scene), stepped together."""
 

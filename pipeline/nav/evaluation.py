@@ -32,13 +32,15 @@ from pipeline.scenes.contract import Scene, read_scene
 @dataclass(frozen=True)
 class EpisodeBatch:
     """Per-episode results, all (E,) arrays: target and start as given, the number of steps taken
-    (= the cap for a failure), whether the target was reached, and the final state."""
+    (= the cap for a failure), whether the target was reached, the final state, and the number of
+    moves that were blocked (the agent stayed where it was)."""
 
     target: np.ndarray
     start: np.ndarray
     steps: np.ndarray
     success: np.ndarray
     final_state: np.ndarray
+    collisions: np.ndarray
 
 
 def check_compatible(model: SiameseActorCritic, scene_name: str, feature_dim: int, *, head: str | None = None) -> int:
@@ -117,6 +119,7 @@ def run_episodes(
     history = state[:, None].repeat(1, HISTORY)
     codes = torch.zeros(e, HISTORY - 1, dtype=torch.int64)
     steps = torch.zeros(e, dtype=torch.int64)
+    collisions = torch.zeros(e, dtype=torch.int64)
     success = state == targets_t  # a start at the target needs no step (splits never draw one)
     active = torch.nonzero(~success).squeeze(1)
     weights = torch.tensor([25, 5, 1], dtype=torch.int64)
@@ -156,6 +159,7 @@ def run_episodes(
         history[active] = torch.cat([hist[:, 1:], nxt[:, None]], dim=1)
         codes[active] = torch.cat([codes[active][:, 1:], code[:, None]], dim=1)
         steps[active] += 1
+        collisions[active] += (nxt == cur).long()
         reached = nxt == tgt
         success[active[reached]] = True
         active = active[~reached]
@@ -163,7 +167,7 @@ def run_episodes(
             trace.append(state.numpy().copy())
     return EpisodeBatch(
         target=targets_np, start=starts_t.numpy(), steps=steps.numpy(), success=success.numpy(),
-        final_state=state.numpy(),
+        final_state=state.numpy(), collisions=collisions.numpy(),
     )
 
 
@@ -175,16 +179,19 @@ def random_walk_episodes(graph: np.ndarray, targets: np.ndarray, starts: np.ndar
     tgt = torch.from_numpy(targets)
     state = torch.from_numpy(starts.copy())
     steps = torch.zeros_like(state)
+    collisions = torch.zeros_like(state)
     active = torch.nonzero(state != tgt).squeeze(1)
     for _ in range(max_steps):
         if active.numel() == 0:
             break
         a = torch.randint(0, 4, (active.numel(),), generator=generator)
-        nxt = succ[state[active], a]
+        cur = state[active]
+        nxt = succ[cur, a]
         state[active] = nxt
         steps[active] += 1
+        collisions[active] += (nxt == cur).long()
         active = active[nxt != tgt[active]]
-    return EpisodeBatch(targets, starts, steps.numpy(), (state == tgt).numpy(), state.numpy())
+    return EpisodeBatch(targets, starts, steps.numpy(), (state == tgt).numpy(), state.numpy(), collisions.numpy())
 
 
 def _unique_first(miss: torch.Tensor, row: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -204,21 +211,23 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
     """The plain way, for the benchmark and as a reference: one episode at a time, the full
     per-frame forward (:meth:`SiameseActorCritic.reference`) at every step."""
     feats = torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32))
-    out = {k: [] for k in ("steps", "success", "final")}
+    out = {k: [] for k in ("steps", "success", "final", "collisions")}
     for t, s in zip(targets, starts):
-        state, hist, steps = int(s), [int(s)] * HISTORY, 0
+        state, hist, steps, blocked = int(s), [int(s)] * HISTORY, 0, 0
         while state != t and steps < max_steps:
             logits, _ = model.reference(feats, torch.tensor([hist]), torch.tensor([int(t)]), torch.tensor([head]))
             a = int(sample_actions(torch.softmax(logits, -1), generator, normalise=True))
             nxt = int(graph[state, a])
+            blocked += nxt < 0
             state = state if nxt < 0 else nxt
             hist = hist[1:] + [state]
             steps += 1
         out["steps"].append(steps)
         out["success"].append(state == t)
         out["final"].append(state)
+        out["collisions"].append(blocked)
     return EpisodeBatch(np.asarray(targets), np.asarray(starts), np.asarray(out["steps"]),
-                        np.asarray(out["success"]), np.asarray(out["final"]))
+                        np.asarray(out["success"]), np.asarray(out["final"]), np.asarray(out["collisions"]))
 
 
 REFERENCE_POLICIES = ("random", "oracle")
@@ -230,7 +239,7 @@ seed 0): the reference rows of Table 1"""
 def oracle_episodes(targets: np.ndarray, starts: np.ndarray, shortest: np.ndarray) -> EpisodeBatch:
     """The shortest-path policy: ``shortest`` steps, always successful where reachable."""
     return EpisodeBatch(targets, starts, shortest.astype(np.int64), shortest >= 0,
-                        np.where(shortest >= 0, targets, starts))
+                        np.where(shortest >= 0, targets, starts), np.zeros(len(targets), np.int64))
 
 
 

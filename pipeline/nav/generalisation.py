@@ -1,8 +1,9 @@
 """The re-implementation study's evaluations of a DRL model: trained targets, targets 1 and 2
 moves from a trained target, and other scenes, with per-episode logs.
 
-Per episode: length, return (+10 on the step that reaches the target, -0.01 for every other
-step, as in training without clipping), initial and final shortest distance to the target.
+Per episode: length, return (the sum of the training environment's rewards, unclipped:
+:func:`pipeline.nav.env.episode_return`; +10 on the step that reaches the target and -0.01 for
+every other by default), initial and final shortest distance to the target.
 
 * A nearby target at k moves is what that study calls a target 0.5 m (k = 1) or 1 m (k = 2)
   away: a state k grid steps of 0.5 m from a trained target in a straight line, facing the same
@@ -27,24 +28,15 @@ import pandas as pd
 import torch
 
 from pipeline.common.seeding import derive_seed
+from pipeline.nav.env import EnvConfig, episode_return
 from pipeline.nav.evaluation import run_episodes
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene
 from pipeline.scenes.graph import distances_to
 
-GOAL_REWARD, STEP_REWARD = 10.0, -0.01  # the study's (train.env's defaults); the stage passes train.env's
 GRID_STEP = 0.5  # m, one forward move on the scene grid (the contract's 0.5 m grid)
 CATEGORIES = ("trained", "near_1", "near_2", "other_scene")
-
-
-def episode_return(steps: np.ndarray, success: np.ndarray, goal_reward: float = GOAL_REWARD,
-                   step_reward: float = STEP_REWARD) -> np.ndarray:
-    """Undiscounted return of an episode of ``steps`` steps: ``goal_reward`` on the step that
-    reaches the target, ``step_reward`` on every other (collision penalties are not counted: the
-    evaluator does not record blocked moves)."""
-    steps = np.asarray(steps, dtype=float)
-    return np.where(success, goal_reward + step_reward * (steps - 1), step_reward * steps)
 
 
 def nearby_by_moves(location: np.ndarray, rotation: np.ndarray, trained: Sequence[int], exclude: Sequence[int],
@@ -76,7 +68,7 @@ def _starts(dist_to_target: np.ndarray, count: int, rng: np.random.Generator) ->
 
 
 def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_steps: int, rng, gen, category: str,
-              head_scene: str, rewards: tuple[float, float]) -> pd.DataFrame:
+              head_scene: str, env: EnvConfig) -> pd.DataFrame:
     if targets.size == 0:
         return pd.DataFrame()
     dist = distances_to(scene.graph, targets)
@@ -91,7 +83,9 @@ def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_st
     ridx = np.array([row[int(t)] for t in tt])
     return pd.DataFrame({
         "category": category, "scene": scene.name, "head": head_scene, "target": tt, "start": ss,
-        "length": batch.steps, "success": batch.success, "return": episode_return(batch.steps, batch.success, *rewards),
+        "length": batch.steps, "success": batch.success,
+        "return": episode_return(env, batch.steps, batch.success, batch.collisions, dist[ridx, ss],
+                                 dist[ridx, batch.final_state]),
         "initial_distance": dist[ridx, ss], "final_distance": dist[ridx, batch.final_state],
     })
 
@@ -99,10 +93,10 @@ def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_st
 def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Scene, Split]], *, targets_per_category: int,
                            starts_per_target: int, max_steps: int, seed: int,
                            short_caps: Sequence[int] = (),
-                           rewards: tuple[float, float] = (GOAL_REWARD, STEP_REWARD)) -> pd.DataFrame:
+                           env: EnvConfig = EnvConfig()) -> pd.DataFrame:
     """Per-episode logs for every category over every scene the model has a head for, scored at
-    ``max_steps`` and at each of ``short_caps``; returns under ``rewards`` (goal, step), the
-    training environment's."""
+    ``max_steps`` and at each of ``short_caps``; returns under ``env``, the training environment's
+    rewards (:func:`pipeline.nav.env.episode_return`)."""
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(seed)
     frames = []
@@ -111,11 +105,11 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
         trained = np.asarray(split.train_targets, np.int64)
         pick = lambda pool: rng.choice(pool, size=min(targets_per_category, pool.size), replace=False) if pool.size else pool  # noqa: E731
         frames.append(_episodes(model, head, scene, pick(trained), starts_per_target, max_steps, rng, gen,
-                                "trained", scene.name, rewards))
+                                "trained", scene.name, env))
         for k in (1, 2):
             near = nearby_by_moves(scene.location, scene.rotation, trained, split.eval_targets, k)
             frames.append(_episodes(model, head, scene, pick(near), starts_per_target, max_steps, rng, gen,
-                                    f"near_{k}", scene.name, rewards))
+                                    f"near_{k}", scene.name, env))
     # Other scenes: the head of each scene over the next scene's targets (a cyclic pairing).
     if len(scenes) > 1:
         for i, (scene, split) in enumerate(scenes):
@@ -124,7 +118,7 @@ def generalisation_records(model: SiameseActorCritic, scenes: Sequence[tuple[Sce
             targets = rng.choice(np.asarray(split.train_targets), size=min(targets_per_category, len(split.train_targets)),
                                  replace=False)
             frames.append(_episodes(model, head, scene, targets, starts_per_target, max_steps, rng, gen,
-                                    "other_scene", src, rewards))
+                                    "other_scene", src, env))
     bad = [c for c in short_caps if not 0 < int(c) < max_steps]
     if bad:
         raise ValueError(f"generalisation.short_caps: {bad} must lie between 0 and max_steps ({max_steps})")

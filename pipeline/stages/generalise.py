@@ -17,12 +17,13 @@ from pathlib import Path
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
 from pipeline.common.layout import SCENES, SPLITS, generalisation_dir, model_dir
-from pipeline.common.params import get, load_params
+from pipeline.common.params import build_dataclass, get, load_params
+from pipeline.nav.env import EnvConfig
 from pipeline.nav.evaluation import check_compatible, load_scenes
 from pipeline.nav.generalisation import generalisation_records, traces
 
 
-def run(model_path: Path, scenes, cfg, out_dir: Path, rewards: tuple[float, float] | None = None) -> dict:
+def run(model_path: Path, scenes, cfg, out_dir: Path, env: EnvConfig | None = None) -> dict:
     from pipeline.nav.model import load_model
 
     if not model_path.exists():
@@ -38,7 +39,7 @@ def run(model_path: Path, scenes, cfg, out_dir: Path, rewards: tuple[float, floa
                                      starts_per_target=int(cfg["starts_per_target"]),
                                      max_steps=int(cfg["max_steps"]), seed=seed,
                                      short_caps=[int(c) for c in cfg.get("short_caps", [])],
-                                     **({"rewards": rewards} if rewards is not None else {}))
+                                     **({"env": env} if env is not None else {}))
     tr = traces(model, scenes, int(cfg["traces_per_scene"]), int(cfg["max_steps"]), seed)
     wall = time.perf_counter() - t0
     with atomic_path(out_dir, directory=True) as tmp:
@@ -59,9 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg = get(params, "generalisation")
     scenes = load_scenes(list(get(params, "scenes.names")), SCENES, SPLITS)
     model_path = model_dir(str(cfg["schedule"]), args.seed) / "model.pt"
-    env = get(params, "train.env")
-    rewards = (float(env["goal_reward"]), float(env["step_reward"]))
-    r = run(model_path, scenes, cfg, generalisation_dir(args.seed), rewards)
+    env = build_dataclass(EnvConfig, get(params, "train.env"), "train.env")
+    r = run(model_path, scenes, cfg, generalisation_dir(args.seed), env)
     print(f"generalisation seed {args.seed}: {r['episodes']} episodes in {r['wall']:.1f} s")
     return 0
 

@@ -25,6 +25,7 @@ def test_single_episodes_equal_the_plain_loop(setup):
         a = run_episodes(model, 1, feats, scene.graph, [t], [s], max_steps=300, generator=torch.Generator().manual_seed(7))
         b = run_episodes_loop(model, 1, feats, scene.graph, [t], [s], max_steps=300, generator=torch.Generator().manual_seed(7))
         assert a.steps.tolist() == b.steps.tolist() and a.final_state.tolist() == b.final_state.tolist()
+        assert a.collisions.tolist() == b.collisions.tolist()
 
 
 def test_memo_does_not_change_records(setup):
@@ -36,6 +37,7 @@ def test_memo_does_not_change_records(setup):
                          memo_max_rows=m) for m in (10**7, 0)]
     assert np.array_equal(runs[0].steps, runs[1].steps)
     assert np.array_equal(runs[0].success, runs[1].success)
+    assert np.array_equal(runs[0].collisions, runs[1].collisions)
     assert (runs[0].steps[~runs[0].success] == 500).all()  # failures count at the cap
     assert (runs[0].final_state[runs[0].success] == tg[runs[0].success]).all()
 
@@ -55,6 +57,7 @@ def test_forward_only_policy_walks_straight(setup):
                      generator=torch.Generator().manual_seed(0))
     assert r.steps.tolist() == [len(path) - 1, 50]  # straight ahead reaches; facing away never does
     assert r.success.tolist() == [True, False]
+    assert r.collisions.tolist() == [0, 50]  # every forward move into the wall is blocked
 
 
 def test_incompatible_model_refused(setup):

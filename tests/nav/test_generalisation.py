@@ -58,10 +58,44 @@ def test_generalisation_records_on_tiny_scenes_carry_every_category_and_both_cap
 
 
 def test_returns_follow_the_training_rewards():
-    """+10 on the reaching step and -0.01 on the others by default; other rewards when given."""
-    from pipeline.nav.generalisation import episode_return
+    """+10 on the reaching step and -0.01 on the others by default; collisions and progress when set."""
+    from pipeline.nav.env import EnvConfig, episode_return
 
-    r = episode_return(np.array([1, 5, 7]), np.array([True, True, False]))
+    steps, success = np.array([1, 5, 7]), np.array([True, True, False])
+    coll, d0, d1 = np.array([0, 2, 3]), np.array([1, 4, 6]), np.array([0, 0, 2])
+    r = episode_return(EnvConfig(), steps, success, coll, d0, d1)
     assert r.tolist() == pytest.approx([10.0, 10.0 - 0.04, -0.07])
-    r = episode_return(np.array([5, 7]), np.array([True, False]), 1.0, -0.1)
-    assert r.tolist() == pytest.approx([1.0 - 0.4, -0.7])
+    r = episode_return(EnvConfig(goal_reward=1.0, step_reward=-0.1, collision_penalty=-0.5, progress_reward=0.2),
+                       steps[1:], success[1:], coll[1:], d0[1:], d1[1:])
+    assert r.tolist() == pytest.approx([1.0 - 0.4 - 1.0 + 0.8, -0.7 - 1.5 + 0.8])
+
+
+def test_the_closed_form_return_is_the_sum_of_the_environments_rewards():
+    """One definition of the reward: random episodes in NavEnv, with every term on, return what
+    episode_return computes from their length, success, collisions and distances."""
+    import torch
+
+    from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet, episode_return
+    from tests.nav.conftest import grid_scene
+
+    g = grid_scene(dim=4)
+    ss = SceneSet([NavScene.from_scene(g, [0, 5, 11])])
+    cfg = EnvConfig(goal_reward=3.0, step_reward=-0.05, collision_penalty=-0.2, progress_reward=0.3,
+                    max_episode_steps=40)
+    gen = torch.Generator().manual_seed(0)
+    env = NavEnv(ss, 8, cfg, gen)
+    blocked = torch.zeros(8, dtype=torch.int64)
+    got, want = [], []
+    for _ in range(400):
+        start_dist = env.start_dist.clone()
+        a = torch.randint(0, 4, (8,), generator=gen)
+        blocked += ss.blocked[env.state, a].long()
+        _, _, info = env.step(a)
+        if info:
+            idx = info["agent"]
+            got += info["return"].tolist()
+            want += episode_return(cfg, info["length"].numpy(), info["reached"].numpy(), blocked[idx].numpy(),
+                                   start_dist[idx].numpy(), info["final_dist"].numpy()).tolist()
+            blocked[idx] = 0
+    assert len(got) > 20 and any(w < 0 for w in want) and any(w > 0 for w in want)
+    assert got == pytest.approx(want, abs=1e-4)
