@@ -154,12 +154,13 @@ def run_episodes(
         action = sample_actions(probs, generator, normalise=True)
         cur = state[active]
         nxt = succ[cur, action]
-        code = torch.where(nxt == cur, 0, action + 1)
+        stayed = nxt == cur  # a blocked move
+        code = torch.where(stayed, 0, action + 1)
         state[active] = nxt
         history[active] = torch.cat([hist[:, 1:], nxt[:, None]], dim=1)
         codes[active] = torch.cat([codes[active][:, 1:], code[:, None]], dim=1)
         steps[active] += 1
-        collisions[active] += (nxt == cur).long()
+        collisions[active] += stayed.long()
         reached = nxt == tgt
         success[active[reached]] = True
         active = active[~reached]

@@ -81,12 +81,12 @@ def _episodes(model, head, scene: Scene, targets: np.ndarray, count: int, max_st
     batch = run_episodes(model, head, scene.features(0), scene.graph, tt, ss, max_steps=max_steps, generator=gen)
     row = {int(t): i for i, t in enumerate(targets)}
     ridx = np.array([row[int(t)] for t in tt])
+    d0, d1 = dist[ridx, ss], dist[ridx, batch.final_state]
     return pd.DataFrame({
         "category": category, "scene": scene.name, "head": head_scene, "target": tt, "start": ss,
         "length": batch.steps, "success": batch.success,
-        "return": episode_return(env, batch.steps, batch.success, batch.collisions, dist[ridx, ss],
-                                 dist[ridx, batch.final_state]),
-        "initial_distance": dist[ridx, ss], "final_distance": dist[ridx, batch.final_state],
+        "return": episode_return(env, batch.steps, batch.success, batch.collisions, d0, d1),
+        "initial_distance": d0, "final_distance": d1,
     })
 
 
