@@ -414,8 +414,10 @@ def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
     assert (repo / "models/drl1/seed0/model.pt").read_bytes() == before
     status = json.loads(_dvc(repo, "status", "--json"))
     assert "evaluate@drl1-0" not in status and "generalise@0" not in status, sorted(status)
-    out = _dvc(repo, "repro")
-    assert "Running stage 'evaluate@" not in out and "Running stage 'report'" in out, out[-2000:]
+    # what a `dvc repro` would rerun: the report (it reads phases.json's wall times), and the
+    # params check if an earlier test left params.yaml as it found it but its check stale; not
+    # rerun here: the later tests need the outputs, not a current report
+    assert "report" in status and set(status) <= {"report", "check_params"}, sorted(status)
 
 
 def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
@@ -460,28 +462,27 @@ def test_plots_page_draws_every_chart_in_chromium(smoke_repo, tmp_path):
 
 def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_repo, tmp_path_factory):
     # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
-    # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every train
-    # stage from the run-cache and leaves nothing stale
-    # a smaller graph than the smoke profile's (two schedules) whose cache is the smoke run's, as a
-    # team's shared cache would be, fanned out for one target (the navigation report, whose `models`
-    # dep holds the USV policies too, but not the USV evaluation, ablations or report): the jobs of stages with the smoke run's params restore them from its run-cache, the
-    # others (the generalisation study of drl1, the report) compute in theirs; the test is about
-    # the mechanism
+    # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every stage
+    # the jobs ran from the run-cache and leaves nothing stale.
+    # One target, the generalisation study, on a repo whose cache is the smoke run's (as a team's
+    # shared cache would be): the stages upstream of it have the smoke run's params and are restored
+    # from its run-cache; generalise@0 itself (of drl1 here, drl2 in the smoke run) computes. The
+    # test is about the mechanism: the report as the target needs 21 jobs where this one needs 11
+    # (measured 128 s against 50 s on 2 cores).
     reference, _ = smoke_repo
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), (
-        "train.schedule_names=[drl1,il1]", "generalisation.schedule=drl1"))
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("generalisation.schedule=drl1",))
     _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
-                           "--workdir", str(tmp_path_factory.mktemp("fanout_work")), "report"],
+                           "--workdir", str(tmp_path_factory.mktemp("fanout_work")), "generalise@0"],
                           cwd=repo, env=_env(), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     log = proc.stdout
     assert "waves" in log and "wave 0:" in log
-    assert " generalise@0 ran in" in log and " train@il1-0 restored in" in log, log[-3000:]
+    assert " generalise@0 ran in" in log and " train@drl1-0 restored in" in log, log[-3000:]
+    assert "train@il1-0" not in log and "report" not in log  # only what the target needs
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
     assert "train@" not in final, final  # no train stage ran in the main workspace
-    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # >= the 2 train stages
-    assert not any(f" {s}" in log for s in ("usv_evaluate", "usv_ablation", "usv_report")), log[-3000:]
-    status = _dvc(repo, "status", "--with-deps", "report")
+    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # generalise@0 and train@drl1-0
+    status = _dvc(repo, "status", "--with-deps", "generalise@0")
     assert "changed" not in status, status
-    assert json.loads((repo / "reports/metrics.json").read_text())["claims_total"] == 6
+    assert json.loads((repo / "evaluations/generalisation/seed0/summary.json").read_text())["episodes"] > 0
