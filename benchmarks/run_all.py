@@ -27,6 +27,7 @@ def main() -> int:
         ["drl_unit_bench.py", *(["--rounds", "4"] if args.quick else [])],
         ["eval_bench.py"],
         ["usv_bench.py"],
+        ["lock_bench.py", *(["--rounds", "1"] if args.quick else [])],
     ]
     failed = 0
     for cmd in runs:
