@@ -177,11 +177,13 @@ stages:
         - data/datasets/${item}.npz
         - data/datasets/${item}.json
 
-  train:
+  # The end state of each schedule in train.prefixes (a schedule that begins others): the train
+  # stages continue from it instead of training the shared phases again (pipeline/stages/train.py).
+  train_prefix:
     matrix:
-      schedule: ${train.schedule_names}
+      prefix: ${train.prefixes}
       seed: ${train.seeds}
-    cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed}
+    cmd: python -m pipeline.stages.train --schedule ${item.prefix} --seed ${item.seed} --prefix-stage
     deps:
       - pipeline/stages/train.py
       - pipeline/common/cli.py
@@ -216,7 +218,63 @@ stages:
       - data/datasets
     params:
       - scenes.names
+      - schedules.${item.prefix}
+      - train.frames_per_unit
+      - train.samples_per_unit
+      - train.hidden
+      - train.matmul_dtype
+      - train.monitor
+      - train.env
+      - train.drl
+      - train.bc
+      - train.dagger
+      - train.gail
+      - train.log_every_updates
+    outs:
+      - models/.end/seed${item.seed}/${item.prefix}.pt
+
+  train:
+    matrix:
+      schedule: ${train.schedule_names}
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed} --continue-prefix
+    deps:
+      - pipeline/stages/train.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/progress.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/gail.py
+      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/curves.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
+      - pipeline/nav/optim.py
+      - pipeline/nav/quality.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/splits.py
+      - pipeline/nav/train.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/experts.py
+      - pipeline/scenes/graph.py
+      - data/params_checked
+      - data/scenes
+      - data/splits
+      - data/experts
+      - data/datasets
+      - models/.end/seed${item.seed}
+    params:
+      - scenes.names
       - schedules.${item.schedule}
+      - train.prefixes
       - train.frames_per_unit
       - train.samples_per_unit
       - train.hidden

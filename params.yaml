@@ -36,6 +36,10 @@ train:
   - dagger1
   - dagger2
   - il1_dagger1
+  prefixes:
+  - drl1
+  - il1
+  - dagger1
   datasets_seed: 0
   frames_per_unit: 21504000
   samples_per_unit: 3000000

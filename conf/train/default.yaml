@@ -2,6 +2,10 @@
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
+# Schedules that begin others: each is trained once per seed (stage train_prefix), and every
+# schedule whose phases begin with one continues from its end state (the longest one) instead of
+# training those phases again; same results as from scratch. Each must begin a trained schedule.
+prefixes: [drl1, il1, dagger1]
 datasets_seed: 0                      # predecessor draws of the BC "path" histories
 # One budget unit (the study: one hour of training, of DRL or of IL), chosen from measured curves
 # (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two

@@ -12,6 +12,7 @@ SPLITS = Path("data/splits")                  # splits@<scene>: <scene>.json
 EXPERTS = Path("data/experts")                # experts@<scene>: <scene>.h5 and its report <scene>.json
 DATASETS = Path("data/datasets")              # datasets@<scene>: <scene>.npz and its summary <scene>.json
 MODELS = Path("models")                       # train@<schedule>-<seed>: <schedule>/seed<seed>/
+# train_prefix@<schedule>-<seed>: models/.end/seed<seed>/<schedule>.pt -> train (end_state_file)
 EVALUATIONS = Path("evaluations")             # evaluate@..., evaluate_reference@...: <schedule>/seed<seed>/
 GENERALISATION = EVALUATIONS / "generalisation"  # generalise@<seed>: seed<seed>/
 SCENE_LOOKS = Path("reports/scenes")          # scene_look@<scene>: <scene>/
@@ -44,6 +45,17 @@ def model_dir(schedule: str, seed: int, root: str | Path = ".") -> Path:
 def resume_file(schedule: str, seed: int, root: str | Path = ".") -> Path:
     """A training run's resume checkpoint (outside every DVC output, so a rerun keeps it)."""
     return Path(root) / MODELS / ".resume" / schedule / f"seed{seed}.pt"
+
+
+def end_state_dir(seed: int, root: str | Path = ".") -> Path:
+    """The end states of one seed's prefix schedules (``train.prefixes``), which its train stages
+    continue from."""
+    return Path(root) / MODELS / ".end" / f"seed{seed}"
+
+
+def end_state_file(schedule: str, seed: int, root: str | Path = ".") -> Path:
+    """The end state of one prefix schedule's run (``pipeline.nav.train.write_end_state``)."""
+    return end_state_dir(seed, root) / f"{schedule}.pt"
 
 
 def evaluation_dir(schedule: str, seed: int, root: str | Path = ".") -> Path:

@@ -102,7 +102,24 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
     return Schedule(name, tuple(phases), tuple(scenes))
 
 
+def longest_prefix(schedule: Schedule, candidates: Sequence[Schedule]) -> Schedule | None:
+    """The candidate with the most phases whose phases are the first phases of ``schedule``, on the
+    same scenes: the schedule whose end state ``schedule`` can continue from
+    (:func:`pipeline.nav.train.run_schedule`'s ``start_from``). ``schedule`` itself counts (all its
+    phases done); of equal candidates the first wins; None when none begins it."""
+    best: Schedule | None = None
+    for c in candidates:
+        k = len(c.phases)
+        if c.scenes == schedule.scenes and schedule.phases[:k] == c.phases and (best is None or k > len(best.phases)):
+            best = c
+    return best
+
+
 # -- the train config ---------------------------------------------------------------------------
+STAGE_KEYS = ("seeds", "schedule_names", "prefixes", "datasets_seed")
+"""keys of ``train`` that say which stages run, not how a network trains"""
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     RANGES: ClassVar[dict[str, str]] = {
@@ -139,8 +156,9 @@ class TrainConfig:
 
 def train_config(data: Mapping[str, Any] | None, where: str = "train") -> TrainConfig:
     """Build :class:`TrainConfig` from ``params['train']`` (keys not listed keep their defaults;
-    ``seeds``, ``schedule_names`` and ``datasets_seed`` belong to the stages and are ignored here)."""
-    data = {k: v for k, v in dict(data or {}).items() if k not in ("seeds", "schedule_names", "datasets_seed")}
+    ``seeds``, ``schedule_names``, ``prefixes`` and ``datasets_seed`` belong to the stages and are
+    ignored here)."""
+    data = {k: v for k, v in dict(data or {}).items() if k not in STAGE_KEYS}
     return build_dataclass(TrainConfig, data, where)
 
 

@@ -12,14 +12,19 @@ any data is loaded or any training starts. A killed run resumes from
 ``models/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
 which is removed when the stage finishes.
 
-Prefix sharing, by hand for now (dvc.yaml does not model it yet: its train stages would need the
-end state as an output, and the committed lock has none)::
+Prefix sharing: a schedule whose first phases are those of a schedule in ``train.prefixes``
+continues from that schedule's end state instead of training them again, and gives the same
+weights, log and measurements as training it whole (``pipeline.nav.train.run_schedule``'s
+``start_from``; a test holds them equal). dvc.yaml models it with two stages per seed::
 
-    python -m pipeline.stages.train --schedule il1 --seed 0 --end-state /tmp/il1-0.pt
-    python -m pipeline.stages.train --schedule il1_drl1 --seed 0 --start-from /tmp/il1-0.pt
+    python -m pipeline.stages.train --schedule il1 --seed 0 --prefix-stage
+        -> models/.end/seed0/il1.pt          train_prefix@il1-0: the end state only
+    python -m pipeline.stages.train --schedule il1_drl1 --seed 0 --continue-prefix
+        <- models/.end/seed0/                train@il1_drl1-0: continues from the longest prefix
+                                             (il1: one DRL phase left; train@il1-0 has none left)
 
-trains IL 1 + DRL 1 without training its IL 1 phase again, and gives what training it whole
-gives (``pipeline.nav.train.run_schedule``'s ``start_from``).
+A schedule no prefix begins trains from scratch. ``--start-from FILE`` continues from any end
+state written by ``--end-state FILE`` (by hand, outside DVC).
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ from pipeline.common.layout import (
     SCENES,
     SPLITS,
     dataset_file,
+    end_state_file,
     expert_file,
     model_dir,
     resume_file,
@@ -52,7 +58,7 @@ from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
 from pipeline.nav.env import NavScene, SceneSet
 from pipeline.nav.quality import (AccuracyProbe, Monitor, ProbeScene, episodes_probe, monitored_targets,
                                   training_target_probe)
-from pipeline.nav.schedule import Schedule, TrainConfig, parse_schedule, train_config
+from pipeline.nav.schedule import Schedule, TrainConfig, longest_prefix, parse_schedule, train_config
 from pipeline.nav.model import save_model
 from pipeline.nav.train import RunResult, run_schedule, write_end_state
 
@@ -181,7 +187,11 @@ def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainCo
 
 
 def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = Path("."),
-        progress: bool | None = None, start_from: Path | None = None, end_state: Path | None = None) -> RunResult:
+        progress: bool | None = None, start_from: Path | None = None, end_state: Path | None = None,
+        continue_prefix: bool = False, outputs: bool = True) -> RunResult:
+    """Train one schedule from one seed. ``continue_prefix``: start from the end state of the
+    longest schedule in ``train.prefixes`` that begins this one (``models/.end/seed<k>/``), if any.
+    ``outputs=False`` writes no model folder or live log (the prefix stage: only ``end_state``)."""
     names = list(get(params, "scenes.names"))
     cfg = train_config(get(params, "train"))
     if progress is not None:
@@ -193,6 +203,14 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
     schedule = parse_schedule(schedule_name, schedules[schedule_name], frames_per_unit=cfg.frames_per_unit,
                               samples_per_unit=cfg.samples_per_unit,
                               all_scenes=names, built_scenes=built)
+    if continue_prefix:
+        if start_from is not None:
+            raise ConfigError("--continue-prefix and --start-from: give one of them")
+        prefixes = [parse_schedule(p, schedules[p], frames_per_unit=cfg.frames_per_unit,
+                                   samples_per_unit=cfg.samples_per_unit, all_scenes=names, built_scenes=built)
+                    for p in get(params, "train.prefixes")]
+        best = longest_prefix(schedule, prefixes)
+        start_from = end_state_file(best.name, seed, root) if best is not None else None
     for n in schedule.scenes:
         need = [split_file(n, root), expert_file(n, root), dataset_file(n, root)]
         for path in need:
@@ -203,10 +221,12 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
     monitor = build_monitor(scenes, bc_data, cfg, root / SPLITS, root / EXPERTS) \
         if cfg.monitor.points else None
     resume = resume_file(schedule_name, seed, root)
-    live = LiveLog(model_dir(schedule_name, seed, root) / "dvclive")
+    live = LiveLog(model_dir(schedule_name, seed, root) / "dvclive") if outputs else None
     result = run_schedule(schedule, scenes, bc_data, cfg, seed, resume_path=resume, monitor=monitor,
-                          on_record=live.record, on_quality=live.quality, start_from=start_from)
-    write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor)
+                          on_record=live.record if live else None, on_quality=live.quality if live else None,
+                          start_from=start_from)
+    if outputs:
+        write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor)
     if end_state is not None:
         write_end_state(end_state, result)
     resume.unlink(missing_ok=True)
@@ -223,10 +243,16 @@ def main(argv: list[str] | None = None) -> int:
                         help="continue from the end state of a schedule whose phases begin this one's")
     parser.add_argument("--end-state", type=Path, metavar="FILE",
                         help="also write this run's end state, for a longer schedule to start from")
+    parser.add_argument("--continue-prefix", action="store_true",
+                        help="continue from the end state of the longest schedule in train.prefixes that "
+                             "begins this one (stage train)")
+    parser.add_argument("--prefix-stage", action="store_true",
+                        help="write only this run's end state, to models/.end/seed<k>/ (stage train_prefix)")
     args = parser.parse_args(argv)
     set_threads()
+    end_state = end_state_file(args.schedule, args.seed) if args.prefix_stage else args.end_state
     result = run(args.schedule, args.seed, load_params(args.params), start_from=args.start_from,
-                 end_state=args.end_state)
+                 end_state=end_state, continue_prefix=args.continue_prefix, outputs=not args.prefix_stage)
     if result.continued_from:
         print(f"train {args.schedule} seed {args.seed}: continued from {result.continued_from}")
     for p in result.phases:

@@ -89,6 +89,27 @@ def _markdown(text: str) -> list[str]:
     return out
 
 
+def _end_state(path: Path):
+    """A training end state (``models/.end/``) with its clock fields masked: the log and phase
+    records it carries hold training seconds, so its bytes differ between equal runs."""
+    import numpy as np
+    import torch
+
+    from pipeline.nav.train import read_checkpoint
+
+    def plain(obj):
+        if isinstance(obj, dict):
+            return {k: plain(v) for k, v in obj.items() if not HOW_IT_RAN.search(str(k))}
+        if isinstance(obj, (list, tuple)):
+            return [plain(v) for v in obj]
+        if isinstance(obj, torch.Tensor):
+            return (str(obj.dtype), tuple(obj.shape), obj.numpy().tobytes())
+        if isinstance(obj, np.ndarray):
+            return (str(obj.dtype), obj.shape, obj.tobytes())
+        return obj
+    return plain(read_checkpoint(path))
+
+
 def normalised(path: Path):
     """What of ``path`` is compared: its bytes, or its content with the clock masked."""
     data = path.read_bytes()
@@ -103,6 +124,8 @@ def normalised(path: Path):
         return _h5(path)
     if name.endswith(".md"):
         return _markdown(data.decode())
+    if name.endswith(".pt") and ".end" in path.parts:
+        return _end_state(path)
     return data
 
 

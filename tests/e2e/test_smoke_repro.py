@@ -329,15 +329,20 @@ def test_usv_report_holds_numbers(smoke_repo):
 
 
 def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
+    # a schedule that is not in train.prefixes: its own train stage (which still continues from
+    # il1's end state), evaluation and the report; no other schedule's stage. (Editing a prefix
+    # schedule reruns its prefix stage, whose new end state makes the seed's every train stage
+    # stale: they depend on the folder of end states; README, "How long it takes".)
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()
     try:
-        write_params(repo / "params.yaml", _smoke("schedules.il1.phases=[{algorithm: il, budget: {units: 2}}]"))
+        write_params(repo / "params.yaml", _smoke(
+            "schedules.il1_drl1.phases=[{algorithm: il, budget: {units: 1}},{algorithm: drl, budget: {units: 2}}]"))
         status = json.loads(_dvc(repo, "status", "--json"))
         changed = set(status)
-        assert "train@il1-0" in changed
+        assert "train@il1_drl1-0" in changed
         # check_params reruns on any params change; its stamp does not change, so nothing else follows
-        assert changed <= {"check_params", "train@il1-0", "evaluate@il1-0", "report"}, changed
+        assert changed <= {"check_params", "train@il1_drl1-0", "evaluate@il1_drl1-0", "report"}, changed
     finally:
         (repo / "params.yaml").write_text(before)
 

@@ -104,6 +104,11 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     ("scenes.names=[bathroom_02,bathroom_02]", "scenes.names: 'bathroom_02' is listed twice"),
     ("train.schedule_names=[drl1,drl3]", "train.schedule_names: 'drl3' in ['drl1', 'drl3']; valid: dagger1,"),
     ("train.schedule_names=[il1]", "train.schedule_names: ['il1']; must include 'drl1'"),
+    # the prefixes the train stages continue from: schedules that begin a trained one
+    ("train.prefixes=[drl9]", "train.prefixes: unknown schedule 'drl9'; valid: dagger1,"),
+    ("train.prefixes=[drl1,il1,drl1]", "train.prefixes: 'drl1' is named twice"),
+    ("train.prefixes=[]", "train.prefixes: []; expected a non-empty list of schedule names"),
+    ("train.schedule_names=[drl1,il1,drl2]", "train.prefixes: 'dagger1' begins none of the schedules trained"),
     ("generalisation.schedule=drl9", "generalisation.schedule: 'drl9'; must be one of train.schedule_names"),
     ("report.failures=both", "report.failures: 'both'; valid: cap, successes"),
     # every table is over seeds: none is nothing to report

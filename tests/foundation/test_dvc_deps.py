@@ -106,7 +106,8 @@ def test_the_layout_module_names_the_paths_dvc_yaml_names():
     paths = [v for k, v in vars(L).items() if k.isupper() and isinstance(v, Path)]
     paths += [L.scene_file("${item}"), L.split_file("${item}"), L.expert_file("${item}"), L.dataset_file("${item}"),
               L.expert_file("${item}", suffix=".json"), L.dataset_file("${item}", suffix=".json"),
-              L.model_dir("${item.schedule}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
+              L.model_dir("${item.schedule}", "${item.seed}"), L.end_state_dir("${item.seed}"),
+              L.end_state_file("${item.prefix}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
               L.evaluation_dir("${item}", 0), L.generalisation_dir("${item}"),
               L.usv_model_dir(L.USV_MODELS, "${item.setup}", "${item.method}", "${item.seed}")]
     missing = [str(p) for p in paths if str(p) not in text]

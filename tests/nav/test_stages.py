@@ -134,3 +134,41 @@ def test_a_schedule_started_from_its_prefix_writes_the_outputs_of_training_it_wh
     result = train_stage.run("il1_drl1", 0, params, root=tmp_path, start_from=end)
     assert result.continued_from == str(end)
     assert outputs() == whole
+
+
+def test_the_train_stages_continue_from_the_longest_listed_prefix_and_match_training_whole(tmp_path):
+    """dvc.yaml's pair: train_prefix (--prefix-stage: only the end state) and train
+    (--continue-prefix). Every schedule's outputs equal training it whole: one the prefix begins
+    (one phase left), the prefix itself (none left), and one it does not begin (from scratch)."""
+    from pipeline.common.layout import end_state_file
+    from tests.e2e.outputs import masked
+
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    il = {"algorithm": "il", "budget": {"units": 1}}
+    drl = {"algorithm": "drl", "budget": {"units": 1}}
+    params = _params(il1={"phases": [il]}, il1_drl1={"phases": [il, drl]}, drl1={"phases": [drl]})
+    params["train"]["prefixes"] = ["il1"]
+
+    def outputs(name):
+        out = tmp_path / "models" / name / "seed0"
+        return (out / "model.pt").read_bytes(), *(masked(json.loads((out / f).read_text()))
+                                                  for f in ("phases.json", "quality.json"))
+
+    whole = {}
+    for name in ("il1", "il1_drl1", "drl1"):
+        train_stage.run(name, 0, params, root=tmp_path)
+        whole[name] = outputs(name)
+    for name in whole:
+        (tmp_path / "models" / name).rename(tmp_path / f"whole-{name}")
+    train_stage.run("il1", 0, params, root=tmp_path, end_state=end_state_file("il1", 0, tmp_path), outputs=False)
+    assert end_state_file("il1", 0, tmp_path).is_file() and not (tmp_path / "models/il1").exists()
+    for name, continued in (("il1_drl1", "il1"), ("il1", "il1"), ("drl1", None)):
+        result = train_stage.run(name, 0, params, root=tmp_path, continue_prefix=True)
+        assert result.continued_from == (str(end_state_file(continued, 0, tmp_path)) if continued else None), name
+        assert outputs(name) == whole[name], name
+    # a changed prefix schedule is refused by name, not silently continued from
+    params["schedules"]["il1"] = {"phases": [{"algorithm": "il", "budget": {"units": 2}}]}
+    params["schedules"]["il1_drl1"] = {"phases": [params["schedules"]["il1"]["phases"][0], drl]}
+    with pytest.raises(Exception, match="il1.pt: written after 1 phases that are not the first 1"):
+        train_stage.run("il1_drl1", 0, params, root=tmp_path, continue_prefix=True)
