@@ -3,6 +3,7 @@ defaults:
   - default
   - _self_
 seeds: [0]
+prefixes: [il1]                       # one prefix stage covers the mechanism (il1_drl1 continues from it)
 frames_per_unit: 2000
 samples_per_unit: 2000
 hidden: 64
