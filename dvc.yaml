@@ -83,6 +83,8 @@ stages:
         - encoder
       outs:
         - data/scenes/${item}.h5
+        - data/scene_builds/${item}.json:
+            cache: false
 
   splits:
     foreach: ${scenes.names}
@@ -231,7 +233,7 @@ stages:
       - train.gail
       - train.log_every_updates
     outs:
-      - models/.end/seed${item.seed}/${item.prefix}.pt
+      - models/nav/.end/seed${item.seed}/${item.prefix}.pt
 
   train:
     matrix:
@@ -270,7 +272,7 @@ stages:
       - data/splits
       - data/experts
       - data/datasets
-      - models/.end/seed${item.seed}
+      - models/nav/.end/seed${item.seed}
     params:
       - scenes.names
       - schedules.${item.schedule}
@@ -287,20 +289,20 @@ stages:
       - train.gail
       - train.log_every_updates
     outs:
-      - models/${item.schedule}/seed${item.seed}/model.pt
-      - models/${item.schedule}/seed${item.seed}/curves.png
+      - models/nav/${item.schedule}/seed${item.seed}/model.pt
+      - models/nav/${item.schedule}/seed${item.seed}/curves.png
     # phases.json and quality.json are declared as metrics, not plain `cache: false` outs: DVC
     # saves no run-cache entry for a stage with a plain uncached out, so a sweep that returned
     # to an earlier configuration would retrain instead of restoring.
     metrics:
-      - models/${item.schedule}/seed${item.seed}/phases.json:
+      - models/nav/${item.schedule}/seed${item.seed}/phases.json:
           cache: false
-      - models/${item.schedule}/seed${item.seed}/quality.json:
+      - models/nav/${item.schedule}/seed${item.seed}/quality.json:
           cache: false
-      - models/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
+      - models/nav/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
           cache: false
     plots:
-      - models/${item.schedule}/seed${item.seed}/dvclive/plots:
+      - models/nav/${item.schedule}/seed${item.seed}/dvclive/plots:
           cache: false
           x: step
 
@@ -324,7 +326,7 @@ stages:
       - pipeline/scenes/contract.py
       - pipeline/scenes/graph.py
       - data/params_checked
-      - models/${item.schedule}/seed${item.seed}/model.pt
+      - models/nav/${item.schedule}/seed${item.seed}/model.pt
       - data/scenes
       - data/splits
     params:
@@ -380,7 +382,7 @@ stages:
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
         - data/params_checked
-        - models/${generalisation.schedule}/seed${item}/model.pt
+        - models/nav/${generalisation.schedule}/seed${item}/model.pt
         - data/scenes
         - data/splits
       params:
@@ -420,8 +422,9 @@ stages:
       - pipeline/scenes/graph.py
       - data/params_checked
       - evaluations
-      - models    # phases.json and quality.json of every train stage (the training section and curves)
+      - models/nav    # phases.json and quality.json of every train stage (the training section and curves)
       - data/scenes
+      - data/scene_builds
       - data/splits   # training and evaluation targets, for the novelty of each unseen target
     params:
       - scenes.names
@@ -681,35 +684,35 @@ plots:
   - DRL policy entropy, seed 0 (ln 4 = 1.386 is uniform):
       x: step
       y:
-        models/drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
-        models/drl2/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
-        models/drl1_il1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
-        models/il1_drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/nav/drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/nav/drl2/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/nav/drl1_il1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
+        models/nav/il1_drl1/seed0/dvclive/plots/metrics/drl/entropy.tsv: entropy
   - DRL training episode length, seed 0:
       x: step
       y:
-        models/drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
-        models/drl2/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
-        models/drl1_il1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
-        models/il1_drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/nav/drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/nav/drl2/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/nav/drl1_il1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
+        models/nav/il1_drl1/seed0/dvclive/plots/metrics/drl/episode_length.tsv: episode_length
   - BC and DAgger batch accuracy, seed 0:
       x: step
       y:
-        models/il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
-        models/il2/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
-        models/drl1_il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
-        models/il1_drl1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
-        models/dagger1/seed0/dvclive/plots/metrics/dagger/accuracy.tsv: accuracy
+        models/nav/il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/nav/il2/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/nav/drl1_il1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/nav/il1_drl1/seed0/dvclive/plots/metrics/bc/accuracy.tsv: accuracy
+        models/nav/dagger1/seed0/dvclive/plots/metrics/dagger/accuracy.tsv: accuracy
   - Training-target length / shortest path (monitor), seed 0, against its own step (frames or samples):
       x: step
       y:
-        models/drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/drl2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/il2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/drl1_il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/il1_drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
-        models/dagger1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/drl2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/il2/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/drl1_il1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/il1_drl1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
+        models/nav/dagger1/seed0/dvclive/plots/metrics/quality/train_ratio.tsv: train_ratio
   - Table 1 average steps:
       template: bar_horizontal
       x: mean

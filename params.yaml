@@ -16,7 +16,7 @@ scenes:
     - 224
     fov_deg: 90.0
     cam_height: 1.5
-    wall_panels: false
+    wall_panels: true
 encoder:
   name: efficientnet_lite0
   batch_size: 64
@@ -24,8 +24,6 @@ encoder:
 train:
   seeds:
   - 0
-  - 1
-  - 2
   schedule_names:
   - drl1
   - il1
@@ -59,7 +57,7 @@ train:
     goal_reward: 10.0
     step_reward: -0.01
     collision_penalty: 0.0
-    progress_reward: 0.0
+    progress_reward: 0.1
     max_episode_steps: 5000
   drl:
     num_envs_per_scene: 512
@@ -72,7 +70,7 @@ train:
     anneal_lr: false
     clip_reward: true
     bootstrap_truncation: false
-    loss_from_rollout: false
+    loss_from_rollout: true
     grad_clip_norm: 40.0
     grad_clip: global
     loss_reduction: agent_mean
@@ -150,12 +148,18 @@ schedules:
     phases:
     - algorithm: drl
       budget:
-        units: 2
+        units: 1
+    - algorithm: drl
+      budget:
+        units: 1
   il2:
     phases:
     - algorithm: il
       budget:
-        units: 2
+        units: 1
+    - algorithm: il
+      budget:
+        units: 1
   drl1_il1:
     phases:
     - algorithm: drl
@@ -181,7 +185,10 @@ schedules:
     phases:
     - algorithm: dagger
       budget:
-        units: 2
+        units: 1
+    - algorithm: dagger
+      budget:
+        units: 1
   il1_dagger1:
     phases:
     - algorithm: il
@@ -386,7 +393,7 @@ splits:
   seed: 2017
   num_eval_targets: 5
   num_starts: 100
-  num_train_targets: 5
+  num_train_targets: null
   exclude_lookalikes: null
 evaluation:
   seed: 0

@@ -31,9 +31,11 @@ splits:
   num_eval_targets: 5        # unseen targets per scene (the study: 5)
   num_starts: 100            # random start states per evaluation target (the study: 100)
   # Training targets per scene, drawn from the states that are not evaluation targets: a whole
-  # number, a fraction in (0, 1) of those states (scenes differ in size), or null: every such state. Zhu et al. trained 5 per scene (the study does not say); with 20
-  # the default DRL budget did not learn the large scenes (benchmarks/drl_sweep.md).
-  num_train_targets: 5
+  # number, a fraction in (0, 1) of those states (scenes differ in size), or null: every such state
+  # (the default: the study builds its expert over all pairs and holds out only the 5 unseen
+  # targets). Unseen-target success grows with it: IL 1 31.5 % at 5, 58 % at 20, 83-84 % at 80 or
+  # all (benchmarks/coverage_ladder.md). Zhu et al.'s code trained 5 per scene: `splits.num_train_targets=5`.
+  num_train_targets: null
   # A cosine (e.g. 0.999): no state whose features are that close to another state's is drawn as
   # an evaluation target (no image-goal policy can tell such a pair apart; see
   # `python -m pipeline.scenes.lookalikes`). null: every state may be drawn, as the committed run did.

@@ -147,11 +147,17 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
     if isinstance(reference, dict) and isinstance(params, dict):
         return [e for k in params if k in reference for e in _type_errors(params[k], reference[k], f"{where}{k}.")]
     key = where.rstrip(".")
-    if reference is None:  # a null default accepts anything
-        return []
     if params is None and key in NULLABLE:
         return []
     if key in FRACTIONAL and isinstance(params, float) and 0 < params < 1:
+        return []
+    if reference is None and key in NULLABLE:  # a null default of a nullable count: still a count
+        if isinstance(params, (int, float)) and not isinstance(params, bool) and math.isfinite(params) \
+                and params == int(params):
+            return []
+        fraction = ", a fraction in (0, 1)" if key in FRACTIONAL else ""
+        return [f"{key}: {params!r}; expected a whole number{fraction} or null"]
+    if reference is None:  # a null default accepts anything
         return []
     if isinstance(reference, bool):
         ok = isinstance(params, bool)

@@ -9,5 +9,5 @@ miniworld:
   cam_height: 1.5
   # Paint a non-repeating band of coloured stripes along every wall: MiniWorld's wall textures repeat
   # every metre, so facing a wall from 0.25 m looks the same a period apart (8-14 % of the default
-  # scenes' states had a pixel-identical twin). Same rooms, states and graph either way.
-  wall_panels: false
+  # scenes' states had a pixel-identical twin; with the panels none). Same rooms, states and graph either way.
+  wall_panels: true

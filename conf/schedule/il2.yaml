@@ -1,5 +1,7 @@
 # A schedule: ordered phases {algorithm: drl | il (= bc) | dagger, budget: {units | frames | seconds}}.
 # Placed at params key schedules.<name> by the defaults entry `- schedule@schedules.<name>: <name>`.
-# IL 2 units (the study: IL 2 hours).
+# IL 2 units (the study: IL 2 hours): the second unit continues the first from its weights, with a fresh
+# optimizer as every phase has (so it continues il1's end state, trained once per seed).
 phases:
-  - {algorithm: il, budget: {units: 2}}
+  - {algorithm: il, budget: {units: 1}}
+  - {algorithm: il, budget: {units: 1}}

@@ -1,6 +1,8 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
-seeds: [0, 1, 2]                      # train@<schedule>-<seed> for each
+# train@<schedule>-<seed> for each. One seed by default: on 2 cores a seed's 9 schedules train in
+# about 70 min without bfloat16 units (about 25 with them); `train.seeds=[0,1,2]` for intervals over seeds.
+seeds: [0]
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
 # Schedules that begin others: each is trained once per seed (stage train_prefix), and every
 # schedule whose phases begin with one continues from its end state (the longest one) instead of
@@ -11,8 +13,9 @@ datasets_seed: 0                      # predecessor draws of the BC "path" histo
 # (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two
 # sets of 5 training targets per scene, every default scene's training-target episode length was
 # <= 2x the shortest path after 1,200 and after 1,300 updates (<= 1.43x and <= 1.36x at 1,200 and
-# 1,400); about 6.5 min on 2 cores. An IL unit is 3M samples: 98.6-98.9% BC accuracy, about 65 s.
-# The 30 units of 3 seeds train in about 2 hours.
+# 1,400); about 6.5 min on 2 cores with bfloat16, 14.6 without. An IL unit is 3M samples: with 5
+# targets 98.6-98.9% BC accuracy; with every state (the default split) about 79%, 4 min here (see
+# benchmarks/coverage_ladder.md). With prefixes a seed trains 3 DRL, 3 IL and 3 DAgger units.
 frames_per_unit: 21504000             # DRL: environment steps per unit (1,400 updates of 15,360 frames)
 samples_per_unit: 3000000             # IL: training samples per unit (null: frames_per_unit)
 hidden: 512                           # Zhu: 512
@@ -31,7 +34,9 @@ env:
   goal_reward: 10.0                   # original
   step_reward: -0.01                  # original
   collision_penalty: 0.0              # original: none
-  progress_reward: 0.0                # original: none; > 0 adds this times the step's decrease in steps-to-target (Habitat's DistanceToGoalReward)
+  # original: none. 0.1: DRL learns its training targets at every state (ratio 41.6 -> 2.1 in 2 units,
+  # benchmarks/coverage_ladder.md); without it DRL 1 only walks better than at random. Potential-based.
+  progress_reward: 0.1                # > 0 adds this times the step's decrease in steps-to-target (Habitat's DistanceToGoalReward)
   max_episode_steps: 5000             # original training cap
 drl:
   # Chosen by measured time-to-quality (benchmarks/drl_sweep.md); Zhu's exact flags: train=zhu.
@@ -45,7 +50,7 @@ drl:
   anneal_lr: false
   clip_reward: true                   # original: rewards clipped to [-1, 1] in training
   bootstrap_truncation: false         # original: an episode cut at train.env.max_episode_steps is terminal; true bootstraps it from V
-  loss_from_rollout: false            # true: the loss differentiates the acting passes instead of recomputing the rollout (same math, float rounding apart; ~1.2x faster per update, benchmarks/drl_unit_bench.py); false as the committed runs
+  loss_from_rollout: true             # the loss differentiates the acting passes instead of recomputing the rollout (same math, float rounding apart; 1.25x faster per update, benchmarks/drl_unit_bench.py); false recomputes, as the runs before 2026-12-18
   grad_clip_norm: 40.0                # original
   grad_clip: global                   # global | per_variable (the original's tf.clip_by_norm per variable)
   loss_reduction: agent_mean          # agent_mean (sum over t, mean over agents) | frame_mean

@@ -5,11 +5,14 @@
 #   optimizer    RMSProp, square average initialised to 1, eps 0.1 inside the root, decay 0.99
 #   lr           7e-4, annealed linearly to 0 over the phase
 #   loss         summed over one worker's t_max = 5 steps              -> loss_reduction agent_mean
+#   reward       +10 at the target, -0.01 a step, no progress term     -> env.progress_reward 0
 # Measured on the default scenes, these settings leave the policy uniform within the default
 # budget (see benchmarks/drl_sweep.py and the report's training section).
 defaults:
   - default
   - _self_
+env:
+  progress_reward: 0.0
 drl:
   num_envs_per_scene: 200
   value_coef: 0.25

@@ -8,11 +8,12 @@ from pathlib import Path
 # -- the navigation study ----------------------------------------------------------------------
 PARAMS_CHECKED = Path("data/params_checked")  # check_params -> every stage
 SCENES = Path("data/scenes")                  # scenes@<scene>: <scene>.h5
+SCENE_BUILDS = Path("data/scene_builds")      # scenes@<scene>: <scene>.json, the build's wall time (kept out of the dump, so an identical rebuild keeps its bytes)
 SPLITS = Path("data/splits")                  # splits@<scene>: <scene>.json
 EXPERTS = Path("data/experts")                # experts@<scene>: <scene>.h5 and its report <scene>.json
 DATASETS = Path("data/datasets")              # datasets@<scene>: <scene>.npz and its summary <scene>.json
-MODELS = Path("models")                       # train@<schedule>-<seed>: <schedule>/seed<seed>/
-# train_prefix@<schedule>-<seed>: models/.end/seed<seed>/<schedule>.pt -> train (end_state_file)
+MODELS = Path("models/nav")                    # train@<schedule>-<seed>: <schedule>/seed<seed>/
+# train_prefix@<schedule>-<seed>: models/nav/.end/seed<seed>/<schedule>.pt -> train (end_state_file)
 EVALUATIONS = Path("evaluations")             # evaluate@..., evaluate_reference@...: <schedule>/seed<seed>/
 GENERALISATION = EVALUATIONS / "generalisation"  # generalise@<seed>: seed<seed>/
 SCENE_LOOKS = Path("reports/scenes")          # scene_look@<scene>: <scene>/
@@ -21,6 +22,10 @@ NAV_REPORTS = Path("reports")                 # report
 
 def scene_file(name: str, root: str | Path = ".") -> Path:
     return Path(root) / SCENES / f"{name}.h5"
+
+
+def scene_build_file(name: str, root: str | Path = ".") -> Path:
+    return Path(root) / SCENE_BUILDS / f"{name}.json"
 
 
 def split_file(name: str, root: str | Path = ".") -> Path:

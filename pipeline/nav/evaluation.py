@@ -151,7 +151,7 @@ def run_episodes(
             probs = policy(hist[first], tgt[first])[inv]
         else:
             probs = policy(hist, tgt)
-        action = sample_actions(probs, generator, normalise=True)
+        action = sample_actions(probs, generator)
         cur = state[active]
         nxt = succ[cur, action]
         stayed = nxt == cur  # a blocked move
@@ -217,7 +217,7 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
         state, hist, steps, blocked = int(s), [int(s)] * HISTORY, 0, 0
         while state != t and steps < max_steps:
             logits, _ = model.reference(feats, torch.tensor([hist]), torch.tensor([int(t)]), torch.tensor([head]))
-            a = int(sample_actions(torch.softmax(logits, -1), generator, normalise=True))
+            a = int(sample_actions(torch.softmax(logits, -1), generator))
             nxt = int(graph[state, a])
             blocked += nxt < 0
             state = state if nxt < 0 else nxt

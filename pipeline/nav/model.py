@@ -193,15 +193,14 @@ class SiameseActorCritic(nn.Module):
         return logits, values
 
 
-def sample_actions(probs: torch.Tensor, generator: torch.Generator, *, normalise: bool = False) -> torch.Tensor:
+def sample_actions(probs: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
     """One categorical draw per row of ``probs`` by inverse CDF, one uniform per row (in
-    ``probs``' dtype). ``normalise`` scales the uniform by each row's total, so a CDF that rounds
-    below 1 is still drawn in proportion; without it the last action takes that sliver (the
-    clamp). Evaluation normalises; training and DAgger's rollouts do not, as in the committed runs
-    (switching them changes their draws, so it waits for a canonical rerun)."""
+    ``probs``' dtype), scaled by each row's total so that a CDF that rounds below 1 is still drawn
+    in proportion (the clamp only guards the top edge). Training, DAgger's rollouts and evaluation
+    all draw with it."""
     u = torch.rand(probs.shape[0], 1, generator=generator, dtype=probs.dtype)
     cdf = probs.cumsum(dim=1)
-    return (cdf < (u * cdf[:, -1:] if normalise else u)).sum(dim=1).clamp_max(probs.shape[1] - 1)
+    return (cdf < u * cdf[:, -1:]).sum(dim=1).clamp_max(probs.shape[1] - 1)
 
 
 def contiguous_groups(scene: torch.Tensor) -> list[tuple[int, slice]]:

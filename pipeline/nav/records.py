@@ -95,16 +95,19 @@ def training_phases(summaries: pd.DataFrame) -> pd.DataFrame:
 
 
 
-def scene_facts(scene_dir: Path, names: Sequence[str]) -> pd.DataFrame:
+def scene_facts(scene_dir: Path, names: Sequence[str], builds_dir: Path | None = None) -> pd.DataFrame:
+    """One row per scene: states, feature size, source, encoder, and the build's wall time from
+    ``builds_dir`` (the scenes stage's summaries; NaN where there is none)."""
     rows = []
     for name in names:
         with h5py.File(scene_dir / f"{name}.h5", "r") as fh:
-            rows.append({"scene": name, "states": int(fh["graph"].shape[0]),
-                         "feature_dim": int(fh["resnet_feature"].shape[2]),
-                         "source": str(fh.attrs.get("source", "?")), "encoder": str(fh.attrs.get("encoder", "?")),
-                         "build_seconds": float(fh.attrs.get("build_seconds", float("nan")))})
+            row = {"scene": name, "states": int(fh["graph"].shape[0]),
+                   "feature_dim": int(fh["resnet_feature"].shape[2]),
+                   "source": str(fh.attrs.get("source", "?")), "encoder": str(fh.attrs.get("encoder", "?"))}
+        build = Path(builds_dir) / f"{name}.json" if builds_dir is not None else None
+        row["build_seconds"] = float(json.loads(build.read_text())["seconds"]) if build and build.exists() else float("nan")
+        rows.append(row)
     return pd.DataFrame(rows)
-
 
 
 def novelty_table(data_dir: Path, names: Sequence[str]) -> pd.DataFrame:

@@ -1,7 +1,7 @@
 """Stage `evaluate@<schedule>-<seed>`: unseen-target evaluation of one trained model.
 
     python -m pipeline.stages.evaluate --schedule drl1 --seed 0
-        reads  models/<schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
+        reads  models/nav/<schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
         writes evaluations/<schedule>/seed<seed>/episodes.csv   one row per episode
                evaluations/<schedule>/seed<seed>/summary.json   success rate, steps, wall time
 

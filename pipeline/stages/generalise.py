@@ -1,7 +1,7 @@
 """Stage `generalise@<seed>`: the re-implementation study's evaluations of one DRL model.
 
     python -m pipeline.stages.generalise --seed 0
-        reads  models/<generalisation.schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
+        reads  models/nav/<generalisation.schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
         writes evaluations/generalisation/seed<seed>/episodes.csv  per-episode logs (length, return,
                                                                     initial and final shortest distance)
                evaluations/generalisation/seed<seed>/traces.json   a few trajectories (state ids) to draw

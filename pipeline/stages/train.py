@@ -1,15 +1,15 @@
 """Stage `train@<schedule>-<seed>`: run one schedule from one seed on every built scene.
 
     python -m pipeline.stages.train --schedule il1_drl1 --seed 0
-        -> models/il1_drl1/seed0/model.pt      the network (pipeline.nav.model.load_model)
-        -> models/il1_drl1/seed0/phases.json   per phase: algorithm, budget, frames, updates, wall seconds
-        -> models/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames,
+        -> models/nav/il1_drl1/seed0/model.pt      the network (pipeline.nav.model.load_model)
+        -> models/nav/il1_drl1/seed0/phases.json   per phase: algorithm, budget, frames, updates, wall seconds
+        -> models/nav/il1_drl1/seed0/dvclive/      training log (metrics.json, plots/metrics/*.tsv) by frames,
                                                written as training runs (`dvc plots show` draws it mid-run)
-        -> models/il1_drl1/seed0/curves.png    episode length, return and loss over frames
+        -> models/nav/il1_drl1/seed0/curves.png    episode length, return and loss over frames
 
 Reads ``scenes.names``, ``train`` and ``schedules.<schedule>``; everything is validated before
 any data is loaded or any training starts. A killed run resumes from
-``models/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
+``models/nav/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
 which is removed when the stage finishes.
 
 Prefix sharing: a schedule whose first phases are those of a schedule in ``train.prefixes``
@@ -18,9 +18,9 @@ weights, log and measurements as training it whole (``pipeline.nav.train.run_sch
 ``start_from``; a test holds them equal). dvc.yaml models it with two stages per seed::
 
     python -m pipeline.stages.train --schedule il1 --seed 0 --prefix-stage
-        -> models/.end/seed0/il1.pt          train_prefix@il1-0: the end state only
+        -> models/nav/.end/seed0/il1.pt          train_prefix@il1-0: the end state only
     python -m pipeline.stages.train --schedule il1_drl1 --seed 0 --continue-prefix
-        <- models/.end/seed0/                train@il1_drl1-0: continues from the longest prefix
+        <- models/nav/.end/seed0/                train@il1_drl1-0: continues from the longest prefix
                                              (il1: one DRL phase left; train@il1-0 has none left)
 
 A schedule no prefix begins trains from scratch. ``--start-from FILE`` continues from any end
@@ -190,7 +190,7 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
         progress: bool | None = None, start_from: Path | None = None, end_state: Path | None = None,
         continue_prefix: bool = False, outputs: bool = True) -> RunResult:
     """Train one schedule from one seed. ``continue_prefix``: start from the end state of the
-    longest schedule in ``train.prefixes`` that begins this one (``models/.end/seed<k>/``), if any.
+    longest schedule in ``train.prefixes`` that begins this one (``models/nav/.end/seed<k>/``), if any.
     ``outputs=False`` writes no model folder or live log (the prefix stage: only ``end_state``)."""
     names = list(get(params, "scenes.names"))
     cfg = train_config(get(params, "train"))
@@ -247,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="continue from the end state of the longest schedule in train.prefixes that "
                              "begins this one (stage train)")
     parser.add_argument("--prefix-stage", action="store_true",
-                        help="write only this run's end state, to models/.end/seed<k>/ (stage train_prefix)")
+                        help="write only this run's end state, to models/nav/.end/seed<k>/ (stage train_prefix)")
     args = parser.parse_args(argv)
     set_threads()
     end_state = end_state_file(args.schedule, args.seed) if args.prefix_stage else args.end_state

@@ -90,7 +90,7 @@ def _markdown(text: str) -> list[str]:
 
 
 def _end_state(path: Path):
-    """A training end state (``models/.end/``) with its clock fields masked: the log and phase
+    """A training end state (``models/nav/.end/``) with its clock fields masked: the log and phase
     records it carries hold training seconds, so its bytes differ between equal runs."""
     import numpy as np
     import torch

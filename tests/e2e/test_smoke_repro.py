@@ -34,7 +34,7 @@ def _copy_repo(dst: Path) -> None:
         # the canonical run's results (and its dvc.lock, 136 stages of the default params) are not
         # the smoke run's; DVC also rewrites the whole lock after every stage, ~7 s for that one
         if not src.is_file() or rel == "dvc.lock" or \
-                rel.startswith(("data/", "models/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
+                rel.startswith(("data/", "models/nav/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
             continue
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, dst / rel)
@@ -274,7 +274,7 @@ def test_a_clone_pulls_the_results_from_the_remote_and_reruns_nothing(smoke_repo
     assert "up to date" in _dvc(clone, "status")
     out = _dvc(clone, "repro")
     assert "Running stage" not in out, out[-2000:]
-    for rel in ("models/drl1/seed0/model.pt", "data/scenes/grid_a.h5", "models/usv"):
+    for rel in ("models/nav/drl1/seed0/model.pt", "data/scenes/grid_a.h5", "models/usv"):
         assert (clone / rel).exists(), rel
 
 
@@ -297,7 +297,7 @@ def test_reports_hold_numbers(smoke_repo):
     assert "Table 1" in index and "IL 2 beats DRL 2" in index
     for png in ("figure4.png", "generalisation.png", "trajectories.png", "learning_curves.png"):
         assert (repo / "reports" / png).stat().st_size > 5000
-    phases = json.loads((repo / "models/il1_drl1/seed0/phases.json").read_text())
+    phases = json.loads((repo / "models/nav/il1_drl1/seed0/phases.json").read_text())
     algos = [p["algorithm"] for p in (phases["phases"] if isinstance(phases, dict) else phases)]
     assert algos == ["bc", "drl"] or algos == ["il", "drl"], algos
     bc, drl = phases["phases"]
@@ -307,7 +307,7 @@ def test_reports_hold_numbers(smoke_repo):
     # the evaluation-vs-training-time curves: every schedule, both probes, the random walk's level
     curves = pd.read_csv(repo / "reports/learning_curves.csv")
     assert set(curves.schedule) == SCHEDULES
-    dagger = json.loads((repo / "models/dagger1/seed0/phases.json").read_text())["phases"]
+    dagger = json.loads((repo / "models/nav/dagger1/seed0/phases.json").read_text())["phases"]
     assert [p["algorithm"] for p in dagger] == ["dagger"] and 0.0 <= dagger[0]["final_accuracy"] <= 1.0
     assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
     assert (curves.random_walk > 1.0).all() and (curves.groupby(["schedule", "seed"]).seconds.max() > 0).all()
@@ -404,7 +404,7 @@ def test_a_new_schedule_is_an_override_not_code(smoke_repo):
         status = json.loads(_dvc(repo, "status", "--json"))
         assert {"train@il3-0", "evaluate@il3-0"} <= set(status), sorted(status)
         _dvc(repo, "repro", "train@il3-0")
-        phases = json.loads((repo / "models/il3/seed0/phases.json").read_text())["phases"]
+        phases = json.loads((repo / "models/nav/il3/seed0/phases.json").read_text())["phases"]
         assert [p["algorithm"] for p in phases] == ["bc"] and phases[0]["frames"] >= 3 * 2000
     finally:
         (repo / "params.yaml").write_text(before)
@@ -414,9 +414,9 @@ def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
     # equal weights give equal model.pt bytes, and the evaluate stage does not read the files that
     # hold wall-clock figures (phases.json, quality.json), so only the report reruns
     repo, _ = smoke_repo
-    before = (repo / "models/drl1/seed0/model.pt").read_bytes()
+    before = (repo / "models/nav/drl1/seed0/model.pt").read_bytes()
     _dvc(repo, "repro", "-f", "-s", "train@drl1-0")  # -s: this stage only, not its upstream
-    assert (repo / "models/drl1/seed0/model.pt").read_bytes() == before
+    assert (repo / "models/nav/drl1/seed0/model.pt").read_bytes() == before
     status = json.loads(_dvc(repo, "status", "--json"))
     assert "evaluate@drl1-0" not in status and "generalise@0" not in status, sorted(status)
     # what a `dvc repro` would rerun: the report (it reads phases.json's wall times), and the

@@ -100,7 +100,7 @@ def test_the_evaluator_steps_as_the_training_environment_does(setup):
         gen, steps, state = torch.Generator().manual_seed(5), 0, s
         while steps < 200:
             logits, _ = model.reference(ft, env.history, env.target, torch.tensor([1]))
-            a = sample_actions(torch.softmax(logits, -1), gen, normalise=True)
+            a = sample_actions(torch.softmax(logits, -1), gen)
             before = env.state.clone()
             _, done, info = env.step(a)
             steps += 1

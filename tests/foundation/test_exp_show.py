@@ -33,5 +33,5 @@ def test_exp_show_keeps_the_headline_metrics_and_params_only():
     assert set(params) == {"train.seeds", "train.frames_per_unit", "train.samples_per_unit", "train.drl.lr",
                            "train.bc.lr", "splits.num_train_targets", "usv.seeds"}
     # a training run's own metrics (dvclive, phases, quality) are not headline columns
-    run = json.loads(next((ROOT / "models").glob("*/seed0/dvclive/metrics.json")).read_text())
+    run = json.loads(next((ROOT / "models/nav").glob("*/seed0/dvclive/metrics.json")).read_text())
     assert not [k for k in _flat(run) if keep.match(k)]

@@ -51,12 +51,12 @@ def test_evaluate_stage_refuses_a_model_whose_pickle_runs_code(tmp_path, monkeyp
     (tmp_path / "params.yaml").write_text(yaml.safe_dump({"scenes": {"names": ["g"]},
                                                           "evaluation": {"seed": 0, "max_steps": 10}}))
     marker = tmp_path / "ran"
-    _write_malicious(tmp_path / "models/drl1/seed0/model.pt", marker)
+    _write_malicious(tmp_path / "models/nav/drl1/seed0/model.pt", marker)
 
     assert evaluate.main(["--schedule", "drl1", "--seed", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
-    assert "models/drl1/seed0/model.pt: refused: it asks to run posix.mknod when loaded" in err, err
+    assert "models/nav/drl1/seed0/model.pt: refused: it asks to run posix.mknod when loaded" in err, err
     assert not marker.exists()
     assert not (tmp_path / "evaluations").exists()
 

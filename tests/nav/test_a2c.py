@@ -102,7 +102,7 @@ def _corridor_a2c(cfg: A2CConfig, seed=0):
     ss = SceneSet([NavScene.from_scene(corridor_scene(), [4])])
     g = torch.Generator().manual_seed(seed)
     model = SiameseActorCritic(16, ss.names, 64, generator=g)
-    return ss, model, A2C(model, ss, cfg, EnvConfig(max_episode_steps=100), g)
+    return ss, model, A2C(model, ss, cfg, EnvConfig(progress_reward=0.0, max_episode_steps=100), g)
 
 
 def test_clip_reward_flag_changes_returns():
@@ -120,7 +120,7 @@ def test_clip_reward_flag_changes_returns():
 
 def _mean_steps(ss, model, policy: str, episodes=200, cap=100) -> float:
     g = torch.Generator().manual_seed(99)
-    env = NavEnv(ss, episodes, EnvConfig(max_episode_steps=cap), g)
+    env = NavEnv(ss, episodes, EnvConfig(progress_reward=0.0, max_episode_steps=cap), g)
     env.state[:] = 0
     env.history[:] = 0
     lengths = torch.full((episodes,), cap)
@@ -168,7 +168,7 @@ def test_per_frame_update_equals_tables_update():
             g = torch.Generator().manual_seed(5)
             model = SiameseActorCritic(16, ss.names, 32, generator=g)
             cfg = A2CConfig(num_envs_per_scene=6, first_layer=mode, loss_from_rollout=fused, rmsprop=RMSPropConfig())
-            a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=50), g)
+            a2c = A2C(model, ss, cfg, EnvConfig(progress_reward=0.0, max_episode_steps=50), g)
             assert a2c.first_layer == mode
             stats = [a2c.update(1e-2) for _ in range(3)]
             results[mode, fused] = (stats, a2c.last_rollout, {k: v.detach().clone() for k, v in model.state_dict().items()})
@@ -187,8 +187,8 @@ def test_auto_first_layer_picks_frames_below_state_count():
     ss = SceneSet([NavScene.from_scene(corridor_scene(dim=16), [4])])
     g = torch.Generator().manual_seed(0)
     model = SiameseActorCritic(16, ss.names, 32, generator=g)
-    small = A2C(model, ss, A2CConfig(num_envs_per_scene=1, t_max=2), EnvConfig(), g)
-    big = A2C(model, ss, A2CConfig(num_envs_per_scene=64), EnvConfig(), g)
+    small = A2C(model, ss, A2CConfig(num_envs_per_scene=1, t_max=2), EnvConfig(progress_reward=0.0), g)
+    big = A2C(model, ss, A2CConfig(num_envs_per_scene=64), EnvConfig(progress_reward=0.0), g)
     assert small.frames_per_update < ss.num_states and small.first_layer == "frames"
     assert big.frames_per_update >= ss.num_states and big.first_layer == "tables"
 
@@ -211,11 +211,11 @@ def test_batched_update_gives_the_per_worker_reference_gradient():
         for seed in range(100):  # a start more than t_max steps from the target: no episode ends
             g = torch.Generator().manual_seed(seed)
             model = SiameseActorCritic(16, ss.names, 32, generator=g)
-            a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=100), g)
+            a2c = A2C(model, ss, cfg, EnvConfig(progress_reward=0.0, max_episode_steps=100), g)
             if int(a2c.env.start_dist[0]) > cfg.t_max:
                 break
         reference_model = copy.deepcopy(model)
-        env = NavEnv(ss, 1, EnvConfig(max_episode_steps=100), torch.Generator())
+        env = NavEnv(ss, 1, EnvConfig(progress_reward=0.0, max_episode_steps=100), torch.Generator())
         env.load_state_dict(a2c.env.state_dict())
         gen = torch.Generator()
         gen.set_state(g.get_state())
@@ -239,7 +239,7 @@ def test_an_episode_cut_at_the_step_cap_is_terminal_as_in_the_original():
     g = torch.Generator().manual_seed(0)
     model = SiameseActorCritic(16, ss.names, 32, generator=g)
     cfg = A2CConfig(num_envs_per_scene=8, t_max=5)
-    a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=3), g)
+    a2c = A2C(model, ss, cfg, EnvConfig(progress_reward=0.0, max_episode_steps=3), g)
     a2c.update(0.0)
     ro = a2c.last_rollout
     capped = ro["dones"] & (ro["rewards"] < 0)  # done without the goal reward: the cap
@@ -261,7 +261,7 @@ def test_bootstrap_truncation_adds_the_value_of_the_state_an_episode_was_cut_in(
             model.heads[0].value.weight.zero_()
             model.heads[0].value.bias.fill_(c)
         cfg = A2CConfig(num_envs_per_scene=16, t_max=5, bootstrap_truncation=flag)
-        a2c = A2C(model, ss, cfg, EnvConfig(max_episode_steps=3), g)
+        a2c = A2C(model, ss, cfg, EnvConfig(progress_reward=0.0, max_episode_steps=3), g)
         a2c.update(0.0)
         seen[flag] = a2c.last_rollout
     for ro in seen.values():

@@ -33,9 +33,9 @@ def test_study_schedules_compose_and_validate(tmp_path):
                            samples_per_unit=tc.samples_per_unit, all_scenes=scenes)
         units[n] = [(p.algorithm, p.frames // (tc.samples_per_unit if p.algorithm != "drl" else tc.frames_per_unit))
                     for p in s.phases]
-    assert units == {"drl1": [("drl", 1)], "il1": [("bc", 1)], "drl2": [("drl", 2)], "il2": [("bc", 2)],
+    assert units == {"drl1": [("drl", 1)], "il1": [("bc", 1)], "drl2": [("drl", 1), ("drl", 1)], "il2": [("bc", 1), ("bc", 1)],
                      "drl1_il1": [("drl", 1), ("bc", 1)], "il1_drl1": [("bc", 1), ("drl", 1)],
-                     "dagger1": [("dagger", 1)], "dagger2": [("dagger", 2)], "il1_dagger1": [("bc", 1), ("dagger", 1)]}
+                     "dagger1": [("dagger", 1)], "dagger2": [("dagger", 1), ("dagger", 1)], "il1_dagger1": [("bc", 1), ("dagger", 1)]}
     assert tc.drl.t_max == 5 and tc.drl.gamma == 0.99 and tc.env.max_episode_steps == 5000
     assert tc.drl.rmsprop.init_square_avg == 0.0 and not tc.drl.rmsprop.eps_inside_sqrt  # torch-style RMSProp
 

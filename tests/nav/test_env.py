@@ -7,7 +7,7 @@ from pipeline.nav.env import EnvConfig, NavEnv, NavScene, SceneSet
 from tests.nav.conftest import corridor_scene
 
 
-def _env(cfg=EnvConfig(), n=3, targets=(4,)):
+def _env(cfg=EnvConfig(progress_reward=0.0), n=3, targets=(4,)):
     ss = SceneSet([NavScene.from_scene(corridor_scene(), list(targets))])
     return NavEnv(ss, n, cfg, torch.Generator().manual_seed(0))
 
@@ -19,7 +19,7 @@ def test_reset_history_is_start_four_times_and_valid():
 
 
 def test_step_lookup_blocked_reward_history():
-    env = _env(EnvConfig(collision_penalty=-0.5))
+    env = _env(EnvConfig(progress_reward=0.0, collision_penalty=-0.5))
     env.state[:] = torch.tensor([0, 2, 3])
     env.history[:] = env.state[:, None]
     r, done, info = env.step(torch.tensor([1, 0, 0]))  # turn (blocked) at 0; forward 2->3; forward 3->4 goal
@@ -54,7 +54,7 @@ def test_progress_reward_pays_the_decrease_in_distance_and_sums_to_it_over_an_ep
 
 
 def test_step_cap_ends_episode():
-    env = _env(EnvConfig(max_episode_steps=3), n=1)
+    env = _env(EnvConfig(progress_reward=0.0, max_episode_steps=3), n=1)
     env.state[:] = 0
     for k in range(3):
         _, done, info = env.step(torch.tensor([1]))  # blocked turn: never moves
@@ -64,7 +64,7 @@ def test_step_cap_ends_episode():
 
 def test_offsets_global_ids():
     ss = SceneSet([NavScene.from_scene(corridor_scene(), [4]), NavScene.from_scene(corridor_scene(seed=2), [0])])
-    env = NavEnv(ss, 4, EnvConfig(), torch.Generator().manual_seed(1))
+    env = NavEnv(ss, 4, EnvConfig(progress_reward=0.0), torch.Generator().manual_seed(1))
     assert (env.target[:4] == 4).all() and (env.target[4:] == 5).all()
     assert (env.state[4:] >= 6).all() and (env.state[:4] < 4).all()
 

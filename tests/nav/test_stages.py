@@ -49,7 +49,7 @@ def test_datasets_and_train_stage_outputs(tmp_path):
     params = _params(il1_drl1={"phases": [{"algorithm": "il", "budget": {"units": 1}},
                                           {"algorithm": "drl", "budget": {"units": 1}}]})
     train_stage.run("il1_drl1", 0, params, root=tmp_path)
-    out = tmp_path / "models/il1_drl1/seed0"
+    out = tmp_path / "models/nav/il1_drl1/seed0"
     ph = json.loads((out / "phases.json").read_text())
     assert [p["algorithm"] for p in ph["phases"]] == ["bc", "drl"]
     assert ph["phases"][0]["frames"] >= 200 and ph["phases"][1]["frames"] == 200  # 5 updates x 8 agents x 5 steps
@@ -70,7 +70,7 @@ def test_datasets_and_train_stage_outputs(tmp_path):
     assert (out / "dvclive/plots/metrics/quality/unseen_ratio.tsv").exists() and "train_ratio" in metrics["quality"]
     model = load_model(out / "model.pt")
     assert model.scene_names == ["g", "c"] and model.hidden == 16
-    assert not (tmp_path / "models/.resume/il1_drl1/seed0.pt").exists()
+    assert not (tmp_path / "models/nav/.resume/il1_drl1/seed0.pt").exists()
 
 
 def test_train_stage_rejects_before_loading(tmp_path):
@@ -121,7 +121,7 @@ def test_a_schedule_started_from_its_prefix_writes_the_outputs_of_training_it_wh
     _build(tmp_path)
     il = [{"algorithm": "il", "budget": {"units": 1}}]
     params = _params(il1={"phases": il}, il1_drl1={"phases": [*il, {"algorithm": "drl", "budget": {"units": 1}}]})
-    out = tmp_path / "models/il1_drl1/seed0"
+    out = tmp_path / "models/nav/il1_drl1/seed0"
 
     def outputs():
         return (out / "model.pt").read_bytes(), *(masked(json.loads((out / f).read_text()))
@@ -151,7 +151,7 @@ def test_the_train_stages_continue_from_the_longest_listed_prefix_and_match_trai
     params["train"]["prefixes"] = ["il1"]
 
     def outputs(name):
-        out = tmp_path / "models" / name / "seed0"
+        out = tmp_path / "models/nav" / name / "seed0"
         return (out / "model.pt").read_bytes(), *(masked(json.loads((out / f).read_text()))
                                                   for f in ("phases.json", "quality.json"))
 
@@ -160,9 +160,9 @@ def test_the_train_stages_continue_from_the_longest_listed_prefix_and_match_trai
         train_stage.run(name, 0, params, root=tmp_path)
         whole[name] = outputs(name)
     for name in whole:
-        (tmp_path / "models" / name).rename(tmp_path / f"whole-{name}")
+        (tmp_path / "models/nav" / name).rename(tmp_path / f"whole-{name}")
     train_stage.run("il1", 0, params, root=tmp_path, end_state=end_state_file("il1", 0, tmp_path), outputs=False)
-    assert end_state_file("il1", 0, tmp_path).is_file() and not (tmp_path / "models/il1").exists()
+    assert end_state_file("il1", 0, tmp_path).is_file() and not (tmp_path / "models/nav/il1").exists()
     for name, continued in (("il1_drl1", "il1"), ("il1", "il1"), ("drl1", None)):
         result = train_stage.run(name, 0, params, root=tmp_path, continue_prefix=True)
         assert result.continued_from == (str(end_state_file(continued, 0, tmp_path)) if continued else None), name

@@ -94,7 +94,7 @@ class A2CConfig:
     loss), 'frames' (per distinct (state, slot) of the rollout: a no-grad rollout, then one forward
     and backward over its frames), or 'auto': 'frames' when an update has fewer frames than the
     scenes have states, where the tables compute rows no frame uses"""
-    loss_from_rollout: bool = False
+    loss_from_rollout: bool = True
     """the loss reuses the acting passes' forward, kept for autograd, instead of a second forward
     over the rollout's frames: the same function of the same weights and frames (the actions drawn
     are bit for bit the same), one forward fewer per update; the gradient differs from the

@@ -147,7 +147,7 @@ class GAIL(A2C):
             m = opt[i].float()
             states.append(s[i])
             targets.append(g[i])
-            actions.append(sample_actions(m / m.sum(1, keepdim=True), self.gen, normalise=True))
+            actions.append(sample_actions(m / m.sum(1, keepdim=True), self.gen))
         return torch.cat(states), torch.cat(targets), torch.cat(actions)
 
     def rollout_rewards(self, hists: list[torch.Tensor], tgts: list[torch.Tensor], acts: list[torch.Tensor],
