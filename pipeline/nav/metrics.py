@@ -14,8 +14,9 @@ Table 1 of the study, per schedule and scene, over the scene's unseen targets:
 
 How failures count is a choice the study does not state (``failures``): ``cap`` (the default, as
 Zhu's evaluation averages) counts a failed trial at the step cap, so with failures present a cell
-is dominated by cap x failure rate; ``successes`` averages the successful trials only (a target
-with no success drops out of that scene's statistics), to be read beside the failure rate.
+is dominated by cap x failure rate; ``successes`` averages the successful trials only, to be read beside the failure rate: a
+target that either schedule never reached drops out of both sides' statistics for that scene, so
+a schedule and DRL 1 are compared over the same targets.
 
 Across seeds, normalisation stays within a seed: seed k of a schedule is divided by seed k of
 DRL 1 on the same scene (the same evaluation targets and starts), the ratios are averaged over
@@ -116,12 +117,23 @@ def _over_targets(grid: np.ndarray) -> np.ndarray:
         return np.stack([np.nanmax(grid, -1), np.nanmin(grid, -1), np.nanmean(grid, -1), np.nanstd(grid, -1)], -1)
 
 
-def _within_seed(stats: np.ndarray, b: int) -> np.ndarray:
-    """[schedule, seed, scene, stat] divided by the baseline's value of the same seed, scene and
-    stat, x 100; NaN where that value is zero or missing (never divided by)."""
-    base = stats[b:b + 1]
+def _within_seed(grid: np.ndarray, b: int) -> np.ndarray:
+    """Each schedule's STATS over targets [schedule, seed, scene, stat] divided by the baseline's
+    over the same targets (those both have a value for: under ``failures="successes"`` a target
+    either never reached drops out of both sides, so the two are compared on one set of targets),
+    of the same seed and scene, x 100; NaN where that value is zero or missing (never divided by)."""
+    mine, base = _paired_over_targets(grid, grid[b:b + 1])
     ok = base > 0
-    return np.where(ok, stats / np.where(ok, base, 1.0), np.nan) * 100.0
+    return np.where(ok, mine / np.where(ok, base, 1.0), np.nan) * 100.0
+
+
+def _paired_over_targets(grid: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_over_targets` of ``grid`` and of ``other`` (broadcast against it), both over the
+    targets where both have a value. Under the cap reading every target has one, so this is
+    :func:`_over_targets` of each."""
+    other = np.broadcast_to(other, grid.shape)
+    both = np.isfinite(grid) & np.isfinite(other)
+    return _over_targets(np.where(both, grid, np.nan)), _over_targets(np.where(both, other, np.nan))
 
 
 def _nanmean(x: np.ndarray, axis: int) -> np.ndarray:
@@ -161,7 +173,7 @@ def normalised(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t
     b = scheds.index(baseline)
     stats = _over_targets(grid)                                   # [sched, seed, scene, stat]
     zero = [(seeds[k], scenes[c], STATS[j]) for k, c, j in zip(*np.nonzero(stats[b] == 0))]
-    ratio = _within_seed(stats, b)                                # [sched, seed, scene, stat]
+    ratio = _within_seed(grid, b)                                 # [sched, seed, scene, stat]
     per_seed = _nanmean(ratio, 2)                                 # [sched, seed, stat]
     table = np.full((len(scheds), len(STATS), 3), np.nan)
     per_scene = np.full((len(scheds), len(scenes), 3), np.nan)
@@ -184,7 +196,7 @@ def normalised(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t
                     v = valid[k][c]
                     if v.size:
                         g[:, kk, c, :v.size] = grid[:, k, c, v[rng.integers(0, v.size, size=v.size)]]
-            rr = _within_seed(_over_targets(g), b)
+            rr = _within_seed(g, b)
             draws_t[r] = _nanmean(_nanmean(rr, 2), 1)
             draws_s[r] = _nanmean(rr[..., STATS.index("mean")], 1)
         with warnings.catch_warnings():
@@ -252,26 +264,32 @@ GEOMETRIC_INTERVAL = ("geometric mean over seeds of each seed's mean over scenes
                       "ratios x 100")
 
 
-def _log_stats(df: pd.DataFrame, failures: str) -> tuple[list[str], list, list[str], np.ndarray, np.ndarray]:
-    """:func:`_over_targets`' statistics [schedule, seed, scene, stat] and their logs, NaN where a
-    value is missing or not positive (a log ratio needs both sides > 0)."""
-    scheds, seeds, scenes, grid = _target_grid(df, failures)
-    stats = _over_targets(grid)
+def _log(x: np.ndarray) -> np.ndarray:
+    """log of ``x``, NaN where it is missing or not positive (a log ratio needs both sides > 0)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        return scheds, seeds, scenes, stats, np.where(stats > 0, np.log(np.where(stats > 0, stats, 1.0)), np.nan)
+        return np.where(x > 0, np.log(np.where(x > 0, x, 1.0)), np.nan)
+
+
+def _log_ratios(grid: np.ndarray, b: int) -> np.ndarray:
+    """log(schedule's stat / baseline's stat) [schedule, seed, scene, stat], both over the targets
+    both have a value for (:func:`_paired_over_targets`)."""
+    mine, base = _paired_over_targets(grid, grid[b:b + 1])
+    return _log(mine) - _log(base)
 
 
 def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
                      failures: str = "cap") -> tuple[float, float, float, int]:
     """The paired comparison of schedules ``a`` and ``b``: for each seed, the mean over scenes of
     log(a's ``stat`` / b's ``stat``) on the same seed and scene (both trained and evaluated on the
-    same split), then the mean and Student-t 95% interval of those per-seed values, and the number
-    of seeds. exp() of the three is the geometric-mean ratio a / b and its interval."""
-    scheds, _, _, _, logs = _log_stats(df, failures)
+    same split, and over the targets both have a value for), then the mean and Student-t 95%
+    interval of those per-seed values, and the number of seeds. exp() of the three is the
+    geometric-mean ratio a / b and its interval."""
+    scheds, _, _, grid = _target_grid(df, failures)
     if a not in scheds or b not in scheds:
         return float("nan"), float("nan"), float("nan"), 0
     j = STATS.index(stat)
-    d = _nanmean(logs[scheds.index(a), :, :, j] - logs[scheds.index(b), :, :, j], 1)  # [seed]
+    mine, other = _paired_over_targets(grid[scheds.index(a)], grid[scheds.index(b)])  # [seed, scene, stat]
+    d = _nanmean(_log(mine[..., j]) - _log(other[..., j]), 1)                          # [seed]
     m, lo, hi = t_interval(d)
     return m, lo, hi, int(np.isfinite(d).sum())
 
@@ -283,11 +301,12 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
     with a value; ``failure_rate`` as in :func:`table1`. ``attrs``: ``interval`` (the method) and
     ``dropped``: the (schedule, seed, scene, stat) cells left out for a missing or zero value on
     either side, which :func:`table1` names only for the baseline's zeros."""
-    scheds, seeds, scenes, stats, logs = _log_stats(df, failures)
+    scheds, seeds, scenes, grid = _target_grid(df, failures)
     if baseline not in scheds:
         raise ValueError(f"the baseline schedule '{baseline}' has no evaluation records")
     b = scheds.index(baseline)
-    diff = logs - logs[b:b + 1]                                   # [sched, seed, scene, stat]
+    stats = _over_targets(grid)
+    diff = _log_ratios(grid, b)                                   # [sched, seed, scene, stat]
     per_seed = _nanmean(diff, 2)                                  # [sched, seed, stat]
     table = pd.DataFrame(index=pd.Index(scheds, name="schedule"))
     cells = np.array([[t_interval(per_seed[i, :, j]) for j in range(len(STATS))] for i in range(len(scheds))])

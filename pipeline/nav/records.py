@@ -17,6 +17,9 @@ from pipeline.nav.evaluation import REFERENCE_POLICIES
 
 
 def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    """Every evaluation's trials. The reference policies train nothing and are evaluated once
+    (seed 0) on the split every seed shares, so their trials are listed under every seed: each
+    seed's reference row is then normalised by that seed's DRL 1, as every trained row is."""
     frames = []
     for sched in list(schedules) + list(REFERENCE_POLICIES):
         for seed in (seeds if sched not in REFERENCE_POLICIES else [0]):
@@ -24,7 +27,8 @@ def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int])
             if not path.exists():
                 stage = f"evaluate_reference@{sched}" if sched in REFERENCE_POLICIES else f"evaluate@{sched}-{seed}"
                 raise ConfigError(f"{path}: missing; run `dvc repro {stage}`")
-            frames.append(read_episodes(path))
+            df = read_episodes(path)
+            frames += [df.assign(seed=k) for k in seeds] if sched in REFERENCE_POLICIES else [df]
     return pd.concat(frames, ignore_index=True)
 
 

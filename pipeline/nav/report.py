@@ -283,7 +283,8 @@ def curves_data(summaries: pd.DataFrame) -> pd.DataFrame:
 
 
 READINGS = {"cap": "a failed trial counts at the step cap (as the study most likely counted)",
-            "successes": "over successful trials only (read beside the failed trials)"}
+            "successes": "over successful trials only, each schedule and DRL 1 over the targets both reached "
+                          "(read beside the failed trials)"}
 
 
 TABLE1_INTRO = ("Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same seed = 100, "

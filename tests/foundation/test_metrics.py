@@ -110,7 +110,8 @@ def test_failures_counted_both_ways_by_hand():
     # DRL 1: target 0 trials (10, 20), target 1 (30, 30)      -> at cap: 15, 30;  successes: 15, 30
     # IL 1:  target 0 trials (cap 1000 failed, 10), target 1 (1000 failed, 1000 failed)
     #        at cap: 505, 1000 -> mean 752.5 -> 752.5 / 22.5 x 100
-    #        successes only: target 0 -> 10, target 1 drops out -> mean 10 -> 10 / 22.5 x 100
+    #        successes only: target 0 -> 10, target 1 drops out of both sides (IL 1 never reached
+    #        it), so DRL 1 is read over target 0 too -> 10 / 15 x 100; one target: DRL 1's std is 0
     def row(s, t, k, steps, ok):
         return dict(schedule=s, seed=0, scene="a", target=t, start=k, steps=steps, success=ok, shortest=3)
 
@@ -120,8 +121,13 @@ def test_failures_counted_both_ways_by_hand():
     cap = table1(df, "drl1")
     ok = table1(df, "drl1", failures="successes")
     assert cap.loc["il1", "mean"] == pytest.approx(752.5 / 22.5 * 100)
-    assert ok.loc["il1", "mean"] == pytest.approx(10 / 22.5 * 100)
-    assert ok.loc["il1", "max"] == pytest.approx(10 / 30 * 100) and ok.loc["il1", "std"] == pytest.approx(0.0)
+    assert ok.loc["il1", "mean"] == pytest.approx(10 / 15 * 100)
+    assert ok.loc["il1", "max"] == pytest.approx(10 / 15 * 100) and np.isnan(ok.loc["il1", "std"])
+    assert ok.loc["drl1", "mean"] == pytest.approx(100.0)
+    from pipeline.nav.metrics import geometric_table1, paired_log_ratio
+
+    assert geometric_table1(df, "drl1", failures="successes").loc["il1", "mean"] == pytest.approx(10 / 15 * 100)
+    assert np.exp(paired_log_ratio(df, "il1", "drl1", failures="successes")[0]) == pytest.approx(10 / 15)
     assert cap.loc["il1", "failure_rate"] == ok.loc["il1", "failure_rate"] == pytest.approx(0.75)
     assert cap.loc["drl1", "failure_rate"] == 0.0
     with pytest.raises(ValueError, match="report.failures"):
@@ -191,3 +197,26 @@ def test_paired_close_to_uses_the_equivalence_band_on_the_log_scale(factors, exp
         rows += _records("drl1", seed, "a", [10 * (seed + 1), 20]) + _records("il1_drl1", seed, "a", [10 * (seed + 1) * f, 20 * f])
     got = {c["claim"]: c["verdict"] for c in paired_claims(pd.DataFrame(rows))}
     assert got["IL 1 + DRL 1 is close to DRL 1 (within 15%)"] == expected
+
+
+def test_reference_rows_are_normalised_within_every_seed(tmp_path):
+    """The random walk is evaluated once; with two seeds its row divides by each seed's DRL 1
+    (here 10 and 40 steps against its 20: ratios 200 and 50, mean 125), not by seed 0's alone (200)."""
+    from pipeline.nav.evaluation import REFERENCE_POLICIES
+    from pipeline.nav.records import read_records
+
+    def write(schedule, seed, steps):
+        d = tmp_path / schedule / f"seed{seed}"
+        d.mkdir(parents=True)
+        pd.DataFrame(_records(schedule, 0 if schedule in REFERENCE_POLICIES else seed, "a", steps)).to_csv(
+            d / "episodes.csv", index=False)
+
+    write("drl1", 0, [10, 10])
+    write("drl1", 1, [40, 40])
+    for ref in REFERENCE_POLICIES:
+        write(ref, 0, [20, 20])
+    records = read_records(tmp_path, ["drl1"], [0, 1])
+    assert sorted(records.loc[records.schedule == "random", "seed"].unique()) == [0, 1]
+    t = table1(records, "drl1")
+    assert t.loc["random", "mean"] == pytest.approx((200 + 50) / 2)
+    assert t.loc["random", "seeds"] == 2

@@ -1,5 +1,6 @@
 """GAIL for navigation: the discriminator, its reward, and GAIL as a schedule phase."""
 
+import dataclasses
 import math
 
 import pytest
@@ -67,7 +68,8 @@ def test_gail_replaces_the_environment_reward_and_drl_keeps_it():
     ss, data = tiny_setup()
     cfg = tiny_cfg()
     gen = torch.Generator().manual_seed(0)
-    a2c = A2C(SiameseActorCritic(ss.feature_dim, ss.names, cfg.hidden, generator=gen), ss, cfg.drl, cfg.env, gen)
+    env = dataclasses.replace(cfg.env, progress_reward=0.0)  # the original's rewards only
+    a2c = A2C(SiameseActorCritic(ss.feature_dim, ss.names, cfg.hidden, generator=gen), ss, cfg.drl, env, gen)
     a2c.update(1e-3)
     assert torch.isin(a2c.last_rollout["rewards"], torch.tensor([-0.01, 1.0])).all()  # step / clipped goal
 
