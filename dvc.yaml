@@ -434,6 +434,7 @@ stages:
       - train.frames_per_unit
       - train.samples_per_unit
       - train.monitor.max_steps
+      - train.env
       - splits
       - evaluation
       - generalisation

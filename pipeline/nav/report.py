@@ -313,6 +313,7 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
                   "themselves; the features are EfficientNet-Lite0 ImageNet features, not ResNet-50"]
     lines += [f"- seeds: {seeds}; evaluation: {get(params, 'splits.num_eval_targets')} unseen targets per scene x "
               f"{get(params, 'splits.num_starts')} starts, stochastic policy, cap {get(params, 'evaluation.max_steps')} steps",
+              _protocol_line(params),
               _unit_line(params, phases), ""]
     lines += ["| scene | states | D | build (s) |", "|---|---|---|---|"]
     lines += [f"| {r.scene} | {r.states} | {r.feature_dim} | {r.build_seconds:.1f} |" for r in facts.itertuples()]
@@ -381,6 +382,22 @@ def _phase_ends(ph: pd.DataFrame) -> str:
             bits.append(acc)
         parts.append(f"{i + 1}: " + ", ".join(bits) if bits else f"{i + 1}: -")
     return "; ".join(parts) or "-"
+
+
+def _protocol_line(params: Mapping[str, Any]) -> str:
+    """Which states train and what DRL is rewarded with: the two choices the unseen targets most
+    depend on (benchmarks/coverage_ladder.md)."""
+    t = get(params, "splits.num_train_targets")
+    targets = ("every state that is not an evaluation target (the study's protocol)" if t is None else
+               f"a fraction {t} of the other states per scene" if isinstance(t, float) and t < 1 else f"{int(t)} per scene")
+    env = get(params, "train.env")
+    reward = f"+{env['goal_reward']:g} at the target, {env['step_reward']:g} a step (the study's)"
+    if env.get("progress_reward"):
+        reward += (f", plus {env['progress_reward']:g} x the steps of distance gained each step (beyond the study: "
+                   "Habitat's DistanceToGoalReward, potential-based)")
+    if env.get("collision_penalty"):
+        reward += f", {env['collision_penalty']:g} per blocked move"
+    return f"- training targets: {targets}; DRL reward: {reward}"
 
 
 def _unit_line(params: Mapping[str, Any], phases: pd.DataFrame) -> str:
