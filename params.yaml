@@ -408,7 +408,7 @@ generalisation:
   - 1000
   traces_per_scene: 2
 report:
-  interval: t
+  interval: bootstrap
   bootstrap: 1000
   failures: cap
   aggregation: arithmetic

@@ -57,7 +57,10 @@ generalisation:
   traces_per_scene: 2        # trajectories drawn on the top-down map
 
 report:
-  interval: t                # 95% intervals: t (Student-t over seeds) | bootstrap (paired hierarchical: seeds, then targets)
+  # 95% intervals: bootstrap (paired hierarchical: seeds, then targets within each seed and scene;
+  # with the default single seed it resamples which targets were drawn, the variance that dominates
+  # max, min and std over 5 targets) | t (Student-t over seeds: needs 2 or more seeds)
+  interval: bootstrap
   bootstrap: 1000            # resamples for interval: bootstrap
   failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both
   aggregation: arithmetic    # arithmetic (the study's: ratios to DRL 1 averaged; claims by separated intervals) | geometric (log ratios, paired per-seed claims; the arithmetic table beside)
