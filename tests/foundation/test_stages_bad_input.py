@@ -47,6 +47,23 @@ def test_grid_stage_writes_a_valid_encoded_dump(tmp_path):
     assert back.attrs["encoder"] == "random_cnn" and back.attrs["source"] == "grid"
 
 
+def test_a_rebuilt_scene_has_the_same_bytes_and_its_build_time_lies_beside_it(tmp_path):
+    """The dump holds nothing of how long it took (a rebuild would otherwise change its bytes and
+    rerun everything downstream); the wall time goes to the builds folder the report reads."""
+    import json
+
+    from pipeline.nav.records import scene_facts
+
+    a, b = tmp_path / "a" / "g.h5", tmp_path / "b" / "g.h5"
+    scenes.run("g", GRID, ENC, a, builds_dir=tmp_path / "builds")
+    scenes.run("g", GRID, ENC, b)
+    assert a.read_bytes() == b.read_bytes()
+    build = json.loads((tmp_path / "builds" / "g.json").read_text())
+    assert build["scene"] == "g" and build["num_states"] == 24 and build["seconds"] >= 0
+    facts = scene_facts(tmp_path / "a", ["g"], tmp_path / "builds")
+    assert facts.loc[0, "build_seconds"] == build["seconds"] and facts.loc[0, "states"] == 24
+
+
 def test_evaluate_refuses_a_model_built_for_other_scenes(tmp_path):
     from pipeline.nav.model import SiameseActorCritic
     from pipeline.nav.model import save_model
