@@ -98,6 +98,9 @@ FRACTIONAL = ("splits.num_train_targets",)
 NULLABLE = ("splits.num_train_targets",  # null: every state that is not an evaluation target
             "splits.exclude_lookalikes",  # null: any state may be an evaluation target
             "train.samples_per_unit")  # null: an IL unit is train.frames_per_unit samples
+NULL_DEFAULT_TYPES = {"splits.num_train_targets": int, "splits.exclude_lookalikes": float}
+"""the type a non-null value must have, for the keys whose default is null (any other null
+default accepts anything)"""
 
 
 def _range_errors(params: dict[str, Any]) -> list[str]:
@@ -151,14 +154,11 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
         return []
     if key in FRACTIONAL and isinstance(params, float) and 0 < params < 1:
         return []
-    if reference is None and key in NULLABLE:  # a null default of a nullable count: still a count
-        if isinstance(params, (int, float)) and not isinstance(params, bool) and math.isfinite(params) \
-                and params == int(params):
+    default = reference
+    if reference is None:
+        if key not in NULL_DEFAULT_TYPES:  # a null default accepts anything
             return []
-        fraction = ", a fraction in (0, 1)" if key in FRACTIONAL else ""
-        return [f"{key}: {params!r}; expected a whole number{fraction} or null"]
-    if reference is None:  # a null default accepts anything
-        return []
+        reference = NULL_DEFAULT_TYPES[key]()  # checked as the type its null stands for
     if isinstance(reference, bool):
         ok = isinstance(params, bool)
         want = "true or false"
@@ -177,7 +177,12 @@ def _type_errors(params: Any, reference: Any, where: str = "") -> list[str]:
         want = "a list"
     else:
         return []
-    return [] if ok else [f"{key}: {params!r}; expected {want} (the default is {reference!r})"]
+    if key in FRACTIONAL:
+        want += ", a fraction in (0, 1)"
+    if key in NULLABLE:
+        want += " or null"
+    shown = "null" if default is None else repr(default)
+    return [] if ok else [f"{key}: {params!r}; expected {want} (the default is {shown})"]
 
 
 def check_overrides(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> None:

@@ -287,9 +287,7 @@ def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
     scheds, _, _, grid = _target_grid(df, failures)
     if a not in scheds or b not in scheds:
         return float("nan"), float("nan"), float("nan"), 0
-    j = STATS.index(stat)
-    mine, other = _paired_over_targets(grid[scheds.index(a)], grid[scheds.index(b)])  # [seed, scene, stat]
-    d = _nanmean(_log(mine[..., j]) - _log(other[..., j]), 1)                          # [seed]
+    d = _nanmean(_log_ratios(grid[[scheds.index(a), scheds.index(b)]], 1)[0, ..., STATS.index(stat)], 1)  # [seed]
     m, lo, hi = t_interval(d)
     return m, lo, hi, int(np.isfinite(d).sum())
 

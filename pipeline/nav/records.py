@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pandas as pd
 
+from pipeline.common.layout import scene_build_file, scene_file
 from pipeline.common.params import ConfigError
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
@@ -99,17 +100,18 @@ def training_phases(summaries: pd.DataFrame) -> pd.DataFrame:
 
 
 
-def scene_facts(scene_dir: Path, names: Sequence[str], builds_dir: Path | None = None) -> pd.DataFrame:
-    """One row per scene: states, feature size, source, encoder, and the build's wall time from
-    ``builds_dir`` (the scenes stage's summaries; NaN where there is none)."""
+def scene_facts(root: Path, names: Sequence[str]) -> pd.DataFrame:
+    """One row per scene of the pipeline rooted at ``root``: states, feature size, source, encoder
+    (from its dump) and the build's wall time (from the scenes stage's summary beside it; NaN
+    where there is none)."""
     rows = []
     for name in names:
-        with h5py.File(scene_dir / f"{name}.h5", "r") as fh:
+        with h5py.File(scene_file(name, root), "r") as fh:
             row = {"scene": name, "states": int(fh["graph"].shape[0]),
                    "feature_dim": int(fh["resnet_feature"].shape[2]),
                    "source": str(fh.attrs.get("source", "?")), "encoder": str(fh.attrs.get("encoder", "?"))}
-        build = Path(builds_dir) / f"{name}.json" if builds_dir is not None else None
-        row["build_seconds"] = float(json.loads(build.read_text())["seconds"]) if build and build.exists() else float("nan")
+        build = scene_build_file(name, root)
+        row["build_seconds"] = float(json.loads(build.read_text())["seconds"]) if build.exists() else float("nan")
         rows.append(row)
     return pd.DataFrame(rows)
 

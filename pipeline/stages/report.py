@@ -23,7 +23,7 @@ import pandas as pd
 
 from pipeline.common.cli import cli
 from pipeline.common.io import atomic_path, write_json
-from pipeline.common.layout import EVALUATIONS, GENERALISATION, MODELS, NAV_REPORTS, SCENE_BUILDS, SCENES, generalisation_dir
+from pipeline.common.layout import EVALUATIONS, GENERALISATION, MODELS, NAV_REPORTS, SCENES, generalisation_dir
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
@@ -73,7 +73,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     training = read_training(root / MODELS, schedules, seeds)
     phases = training_phases(training)
     curves = rp.curves_data(training)
-    facts = scene_facts(root / SCENES, names, root / SCENE_BUILDS)
+    facts = scene_facts(root, names)
     nov = rp.novelty_data(records[records.schedule.isin(schedules)], novelty_table(root / "data", names))
     gen_frames = []
     traces: list[dict] = []

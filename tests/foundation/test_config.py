@@ -212,6 +212,19 @@ def test_num_train_targets_takes_a_fraction_and_refuses_other_non_whole_numbers(
         out = tmp_path / f"bad{bad}.yaml"
         assert main(["--out", str(out), f"splits.num_train_targets={bad}"]) == 2, bad
         assert "splits.num_train_targets" in capsys.readouterr().err and not out.exists()
+    assert main(["--out", str(tmp_path / "t.yaml"), "splits.num_train_targets=text"]) == 2
+    assert ("splits.num_train_targets: 'text'; expected a whole number, a fraction in (0, 1) or null "
+            "(the default is null)") in capsys.readouterr().err
+
+
+def test_a_null_default_still_checks_the_type_it_stands_for(tmp_path, capsys):
+    """splits.exclude_lookalikes is null by default and a cosine when set: 0.999 passes, text does not."""
+    from pipeline.config import main
+
+    assert main(["--out", str(tmp_path / "p.yaml"), "splits.exclude_lookalikes=0.999"]) == 0
+    assert yaml.safe_load((tmp_path / "p.yaml").read_text())["splits"]["exclude_lookalikes"] == 0.999
+    assert main(["--out", str(tmp_path / "q.yaml"), "splits.exclude_lookalikes=close"]) == 2
+    assert "splits.exclude_lookalikes: 'close'; expected a finite number or null" in capsys.readouterr().err
 
 
 def test_a_new_schedule_and_a_profile_pass_the_checks(tmp_path):

@@ -52,15 +52,16 @@ def test_a_rebuilt_scene_has_the_same_bytes_and_its_build_time_lies_beside_it(tm
     rerun everything downstream); the wall time goes to the builds folder the report reads."""
     import json
 
+    from pipeline.common.layout import scene_build_file, scene_file
     from pipeline.nav.records import scene_facts
 
-    a, b = tmp_path / "a" / "g.h5", tmp_path / "b" / "g.h5"
-    scenes.run("g", GRID, ENC, a, builds_dir=tmp_path / "builds")
+    a, b = scene_file("g", tmp_path / "a"), scene_file("g", tmp_path / "b")
+    scenes.run("g", GRID, ENC, a, builds_dir=scene_build_file("g", tmp_path / "a").parent)
     scenes.run("g", GRID, ENC, b)
     assert a.read_bytes() == b.read_bytes()
-    build = json.loads((tmp_path / "builds" / "g.json").read_text())
+    build = json.loads(scene_build_file("g", tmp_path / "a").read_text())
     assert build["scene"] == "g" and build["num_states"] == 24 and build["seconds"] >= 0
-    facts = scene_facts(tmp_path / "a", ["g"], tmp_path / "builds")
+    facts = scene_facts(tmp_path / "a", ["g"])
     assert facts.loc[0, "build_seconds"] == build["seconds"] and facts.loc[0, "states"] == 24
 
 
