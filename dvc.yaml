@@ -420,6 +420,7 @@ stages:
       - pipeline/nav/splits.py
       - pipeline/scenes/contract.py
       - pipeline/scenes/graph.py
+      - pipeline/scenes/lookalikes.py
       - data/params_checked
       - evaluations
       - models/nav    # phases.json and quality.json of every train stage (the training section and curves)
@@ -471,6 +472,8 @@ stages:
       - reports/learning_curves.png:
           cache: false
       - reports/novelty.png:
+          cache: false
+      - reports/lookalikes.png:
           cache: false
       - reports/trajectories.png:
           cache: false

@@ -126,6 +126,52 @@ def plot_novelty(data: pd.DataFrame, order: Sequence[str], path) -> None:
 
 
 
+def plot_lookalikes(data: pd.DataFrame, order: Sequence[str], path, reference: str = "random") -> None:
+    """Left: success rate on each unseen target against the steps from its look-alike (the
+    training target whose features are most like it) to it, per schedule, with the ``reference``
+    policy (which looks at nothing). Right, where the records say where failed trials ended: that
+    distance from the target against the look-alike's; a policy that walks to the look-alike lies
+    on the diagonal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scheds = [s for s in order if s in set(data.schedule)] + ([reference] if reference in set(data.schedule) else [])
+    ended = "failed_final_distance" in data.columns
+    fig, axes = plt.subplots(1, 2 if ended else 1, figsize=(11.5 if ended else 7.5, 4.2), squeeze=False)
+    colours = plt.get_cmap("tab10")
+    for i, sched in enumerate(scheds):
+        d = data[(data.schedule == sched) & (data.lookalike_distance >= 0)]
+        ref = sched == reference
+        style = dict(color="black" if ref else colours(i % 10), marker="x" if ref else "o",
+                     s=14 if ref else 9, alpha=0.8 if ref else 0.45)
+        jitter = (i - (len(scheds) - 1) / 2) * 0.12
+        axes[0, 0].scatter(d.lookalike_distance + jitter, d.success_rate, label=label(sched), **style)
+        if ended:
+            f = d[d.failed_final_distance.notna()]
+            axes[0, 1].scatter(f.lookalike_distance + jitter, f.failed_final_distance, **style)
+    ax = axes[0, 0]
+    ax.set_xlabel("steps from the unseen target's look-alike (most similar training target) to it")
+    ax.set_ylabel("success rate (trials reaching the target)")
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_title("Success on unseen targets (one mark per target and seed)", fontsize=9)
+    ax.grid(alpha=0.3)
+    if ended:
+        ax = axes[0, 1]
+        top = float(np.nanmax([data.lookalike_distance.max(), data.failed_final_distance.max(), 1.0]))
+        ax.plot([0, top], [0, top], ":", color="grey", lw=1, label="ended at the look-alike's distance")
+        ax.set_xlabel("steps from the look-alike to the unseen target")
+        ax.set_ylabel("failed trials: median steps from the target at the cap")
+        ax.set_title("Where failed trials ended", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), fontsize=8, loc="center left", bbox_to_anchor=(0.995, 0.5))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
 def plot_curves_vs_time(data: pd.DataFrame, order: Sequence[str], cap: int, path) -> None:
     """The study's question "does IL need less training time?" as a picture: mean episode length /
     shortest path on training and unseen targets against training seconds, mean over seeds, one

@@ -117,15 +117,26 @@ def scene_facts(root: Path, names: Sequence[str]) -> pd.DataFrame:
 
 
 def novelty_table(data_dir: Path, names: Sequence[str]) -> pd.DataFrame:
-    """``scene, target, novelty`` for every evaluation target of the splits (see
-    :func:`pipeline.nav.report.novelty`)."""
+    """``scene, target, novelty, lookalike, lookalike_cosine, lookalike_distance`` for every
+    evaluation target of the splits (see :func:`pipeline.nav.report.novelty` and
+    :func:`pipeline.nav.report.lookalike_of`)."""
     from pipeline.nav.splits import Split
+    from pipeline.scenes.contract import read_scene
 
     rows = []
     for name in names:
         split = Split.from_dict(json.loads((data_dir / "splits" / f"{name}.json").read_text()))
-        with h5py.File(data_dir / "scenes" / f"{name}.h5", "r") as fh:
-            dist = fh["shortest_path_distance"][()]
-        rows += [{"scene": name, "target": t, "novelty": d}
-                 for t, d in rp.novelty(dist, split.train_targets, split.eval_targets).items()]
-    return pd.DataFrame(rows, columns=["scene", "target", "novelty"])
+        scene = read_scene(data_dir / "scenes" / f"{name}.h5", load_observation=False, check_distances=False)
+        if scene.distance is None:
+            raise ConfigError(f"{data_dir / 'scenes' / f'{name}.h5'}: stores no shortest_path_distance; the "
+                              "report needs it for the novelty of each unseen target")
+        dist = scene.distance
+        near = rp.novelty(dist, split.train_targets, split.eval_targets)
+        alike = rp.lookalike_of(scene.features(), dist, split.train_targets, split.eval_targets)
+        rows += [{"scene": name, "target": t, "novelty": near[t], "lookalike": alike[t][0],
+                  "lookalike_cosine": alike[t][1], "lookalike_distance": alike[t][2]} for t in split.eval_targets]
+    return pd.DataFrame(rows, columns=NOVELTY_COLUMNS)
+
+
+NOVELTY_COLUMNS = ["scene", "target", "novelty", "lookalike", "lookalike_cosine", "lookalike_distance"]
+

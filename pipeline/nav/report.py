@@ -95,13 +95,33 @@ def novelty(distance: np.ndarray, train_targets: Sequence[int], eval_targets: Se
     return {int(t): int(v) if v != np.iinfo(np.int64).max else -1 for t, v in zip(eval_targets, d)}
 
 
+def lookalike_of(features: np.ndarray, distance: np.ndarray, train_targets: Sequence[int],
+                 eval_targets: Sequence[int]) -> dict[int, tuple[int, float, int]]:
+    """For every evaluation target, the training target whose features point most nearly the
+    same way (the one a policy that knows its training targets would take it for): that state,
+    their cosine and the steps from it to the evaluation target (-1: unreachable or no training
+    target)."""
+    from pipeline.scenes.lookalikes import most_alike
+
+    evals = np.asarray(list(eval_targets), dtype=int)
+    alike, cosine = most_alike(features, evals, np.asarray(list(train_targets), dtype=int))
+    d = np.asarray(distance)
+    return {int(t): (int(a), float(c), int(d[a, t]) if a >= 0 else -1) for t, a, c in zip(evals, alike, cosine)}
+
+
 def novelty_data(records: pd.DataFrame, novelty_table: pd.DataFrame) -> pd.DataFrame:
     """One row per (schedule, seed, scene, target): mean episode length over the mean shortest
-    path (failures at the cap) beside the target's novelty; ``novelty_table`` has ``scene``,
-    ``target``, ``novelty`` and, when splits differ per seed, ``seed``."""
-    g = records.groupby(["schedule", "seed", "scene", "target"], sort=True)
+    path (failures at the cap), success rate and, where the records have ``final_distance``, the
+    median distance from the target at which failed trials ended, beside the target's novelty
+    columns; ``novelty_table`` has ``scene``, ``target``, ``novelty`` (and possibly its look-alike
+    columns) and, when splits differ per seed, ``seed``."""
+    keys4 = ["schedule", "seed", "scene", "target"]
+    g = records.groupby(keys4, sort=True)
     per = g.agg(steps=("steps", "mean"), shortest=("shortest", "mean"), success_rate=("success", "mean")).reset_index()
     per["ratio"] = per["steps"] / per["shortest"].clip(lower=1.0)
+    if "final_distance" in records.columns:
+        failed = records[~records["success"].astype(bool)].groupby(keys4)["final_distance"].median()
+        per = per.merge(failed.rename("failed_final_distance").reset_index(), on=keys4, how="left")
     keys = [k for k in ("seed", "scene", "target") if k in novelty_table.columns]
     return per.merge(novelty_table, on=keys, how="left", validate="many_to_one")
 
@@ -111,16 +131,87 @@ def novelty_markdown(data: pd.DataFrame, order: Sequence[str]) -> str:
     (target, seed) pairs in each band."""
     bands = [(0, 2, "1-2"), (3, 5, "3-5"), (6, 10, "6-10"), (11, 10**9, "> 10")]
     d = data[data.novelty >= 0]
+    lines = []
+    if d.novelty.nunique() == 1:
+        n = int(d.novelty.iloc[0])
+        lines += [f"Every unseen target is {n} step{'s' if n != 1 else ''} from a training target here, so this axis "
+                  "does not vary (with every other state a training target, it cannot); the look-alike's "
+                  "distance, below, does.", ""]
+    lines += _banded_rows(d, order, "novelty", bands, "ratio", "{:.2f}")
+    return "\n".join(lines) + "\n"
+
+
+def _banded_rows(d: pd.DataFrame, order: Sequence[str], axis: str, bands, value: str, fmt: str) -> list[str]:
+    """A Markdown table: per schedule, the mean of ``value`` in each band ``(lo, hi, name)`` of
+    ``axis`` with the number of rows in it, and Spearman's rank correlation of the two."""
     lines = ["| schedule | " + " | ".join(f"{b[2]} steps" for b in bands) + " | Spearman rho |",
              "|---|" + "---|" * (len(bands) + 1)]
     for sched in [s for s in order if s in set(d.schedule)]:
         x = d[d.schedule == sched]
         cells = []
         for lo, hi, _ in bands:
-            y = x[(x.novelty >= lo) & (x.novelty <= hi)]
-            cells.append(f"{y.ratio.mean():.2f} (n={len(y)})" if len(y) else "-")
-        rho = x["novelty"].rank().corr(x["ratio"].rank()) if len(x) > 2 else float("nan")
+            y = x[(x[axis] >= lo) & (x[axis] <= hi)]
+            cells.append(f"{fmt.format(y[value].mean())} (n={len(y)})" if len(y) else "-")
+        rho = x[axis].rank().corr(x[value].rank()) if len(x) > 2 else float("nan")
         lines.append(f"| {label(sched)} | " + " | ".join(cells) + f" | {rho:.2f} |")
+    return lines
+
+
+LOOKALIKE_BANDS = [(0, 2, "1-2"), (3, 7, "3-7"), (8, 15, "8-15"), (16, 10**9, "> 15")]
+
+
+def lookalike_markdown(data: pd.DataFrame, order: Sequence[str]) -> str:
+    """Success rate per schedule in bands of the look-alike's distance (steps from the training
+    target most like the unseen target to it), with the number of (target, seed) pairs; rho:
+    Spearman's rank correlation of that distance and the success rate."""
+    d = data[data.lookalike_distance >= 0]
+    lines = _banded_rows(d, order, "lookalike_distance", LOOKALIKE_BANDS, "success_rate", "{:.1%}")
+    targets = d.drop_duplicates([c for c in ("seed", "scene", "target") if c in d.columns])
+    twins = int((targets.lookalike_cosine >= TWIN_COSINE).sum())
+    lines += ["", f"Look-alike cosines of the unseen targets: {targets.lookalike_cosine.min():.3f} to "
+              f"{targets.lookalike_cosine.max():.3f}. " +
+              (f"No unseen target has a twin (a look-alike at cosine >= {TWIN_COSINE}: one picture to the network), "
+               "so Table 1 without twin targets is Table 1." if not twins else
+               f"{twins} of {len(targets)} target-seed pairs have a twin (cosine >= {TWIN_COSINE}: one picture to "
+               "the network); no image-goal policy can be expected to tell them from their twin.")]
+    return "\n".join(lines) + "\n"
+
+
+TWIN_COSINE = 0.99  # a look-alike this close is one picture to the network (the scenes' twin check)
+
+
+def hard_targets_markdown(data: pd.DataFrame, trained: Sequence[str], reference: str = "random",
+                          below: float = 0.9) -> str:
+    """The unseen targets on which the trained schedules, on average, reach the target in fewer
+    than ``below`` of their trials: the target, its look-alike (state, cosine, steps from it), the
+    trained schedules' mean success and where their failed trials ended, and the ``reference``
+    policy's success on the same trials; sorted from the hardest."""
+    keys = ["seed", "scene", "target"]
+    t = data[data.schedule.isin(trained)]
+    if not len(t):
+        return ""
+    agg = {"success_rate": ("success_rate", "mean")}
+    if "failed_final_distance" in t.columns:
+        agg["ended"] = ("failed_final_distance", "median")
+    per = t.groupby(keys).agg(**agg).reset_index()
+    cols = [c for c in ("shortest", "lookalike", "lookalike_cosine", "lookalike_distance") if c in data.columns]
+    first = data.groupby(keys)[cols].first().reset_index()
+    per = per.merge(first, on=keys, how="left")
+    ref = data[data.schedule == reference].set_index(keys)["success_rate"]
+    hard = per[per.success_rate < below].sort_values(["success_rate", "scene", "target"])
+    if not len(hard):
+        return f"No unseen target is reached in fewer than {below:.0%} of the trained schedules' trials.\n"
+    lines = [f"The unseen targets the trained schedules reach in fewer than {below:.0%} of their trials (mean over "
+             "the schedules), hardest first:", "",
+             "| seed | scene | target | shortest path | look-alike: state, cosine, steps from it | trained: success "
+             "| failed trials ended (steps from the target, median) | " + label(reference) + ": success |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in hard.itertuples(index=False):
+        k = (r.seed, r.scene, r.target)
+        ended = getattr(r, "ended", float("nan"))
+        lines.append(f"| {r.seed} | {r.scene} | {r.target} | {r.shortest:.1f} | {r.lookalike}, {r.lookalike_cosine:.3f}, "
+                     f"{r.lookalike_distance} | {r.success_rate:.1%} | {'-' if not np.isfinite(ended) else f'{ended:.0f}'} | "
+                     f"{f'{ref[k]:.1%}' if k in ref.index else '-'} |")
     return "\n".join(lines) + "\n"
 
 
@@ -297,7 +388,7 @@ GEOMETRIC_INTRO = ("Geometric mean over seeds [95% interval] (`report.aggregatio
 
 
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
-                 has_curves: bool = False, nov_md: str = "", table_intro: str = TABLE1_INTRO,
+                 has_curves: bool = False, nov_md: str = "", alike_md: str = "", table_intro: str = TABLE1_INTRO,
                  claims_rule: str = VERDICT_RULE) -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
@@ -351,6 +442,14 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
                   "(failures at the cap). A method that generalises stays flat; one that memorises rises with "
                   "the distance. Cells: mean ratio (number of target-seed pairs); rho: Spearman's rank "
                   "correlation of distance and ratio.", "", nov_md, "![novelty](novelty.png)", ""]
+    if alike_md:
+        lines += ["## Unseen targets and their look-alikes", "",
+                  "An unseen target's look-alike is the training target whose features (what the network sees of "
+                  "a view) are most like its own: a policy that knows its training targets and takes the unseen "
+                  "one for that one walks to it instead. Cells: success rate in bands of the steps from the "
+                  "look-alike to the unseen target (number of target-seed pairs); rho: Spearman's rank correlation "
+                  "of that distance and the success rate. The random walk, which looks at nothing, is the "
+                  "control.", "", alike_md, "![look-alikes](lookalikes.png)", ""]
     if has_gen:
         lines += ["## Re-implementation study: generalisation of the DRL model", "",
                   f"Model: `{get(params, 'generalisation.schedule')}`; episodes run to {get(params, 'generalisation.max_steps')} "

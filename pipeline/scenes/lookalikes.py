@@ -50,19 +50,41 @@ class Lookalikes:
         return 1.0 - comb(n - bad, k) / comb(n, k)
 
 
-def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
-    """The look-alikes of ``features`` (N, D), one row per state (a zero row is like nothing)."""
+def _unit_rows(features: np.ndarray) -> np.ndarray:
+    """``features`` (N, D) as float64 rows of length 1 (a zero row stays zero: like nothing)."""
     f = np.asarray(features, dtype=np.float64)
     if f.ndim != 2:
         raise ValueError(f"features: shape {f.shape}; expected (states, dimensions)")
     norm = np.linalg.norm(f, axis=1, keepdims=True)
-    unit = np.divide(f, norm, out=np.zeros_like(f), where=norm > 0)
+    return np.divide(f, norm, out=np.zeros_like(f), where=norm > 0)
+
+
+def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
+    """The look-alikes of ``features`` (N, D), one row per state (a zero row is like nothing)."""
+    unit = _unit_rows(features)
     cos = unit @ unit.T
     np.fill_diagonal(cos, -np.inf)
-    if f.shape[0] < 2:
-        return Lookalikes(np.full(f.shape[0], -1), np.full(f.shape[0], np.nan), threshold)
+    n = unit.shape[0]
+    if n < 2:
+        return Lookalikes(np.full(n, -1), np.full(n, np.nan), threshold)
     twin = cos.argmax(axis=1)
-    return Lookalikes(twin, cos[np.arange(f.shape[0]), twin], threshold)
+    return Lookalikes(twin, cos[np.arange(n), twin], threshold)
+
+
+def most_alike(features: np.ndarray, states, among) -> tuple[np.ndarray, np.ndarray]:
+    """For each of ``states``, the state of ``among`` (never itself) whose features point most
+    nearly the same way, and their cosine: ``(state, cosine)`` arrays of ``len(states)``
+    (-1 and NaN where ``among`` holds no other state)."""
+    unit = _unit_rows(features)
+    states, among = np.asarray(states, dtype=int).ravel(), np.asarray(among, dtype=int).ravel()
+    cos = unit[states] @ unit[among].T
+    cos[states[:, None] == among[None, :]] = -np.inf
+    if among.size == 0:
+        return np.full(states.size, -1), np.full(states.size, np.nan)
+    best = cos.argmax(axis=1)
+    value = cos[np.arange(states.size), best]
+    alike = np.where(np.isfinite(value), among[best], -1)
+    return alike, np.where(np.isfinite(value), value, np.nan)
 
 
 def pixel_twins(observation: np.ndarray) -> np.ndarray:

@@ -3,9 +3,9 @@
     python -m pipeline.stages.report
         reads  evaluations/*/seed*/{episodes.csv,summary.json}, evaluations/generalisation/seed*/,
                models/nav/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps,
-               distances), data/splits/*.json (targets, for novelty)
+               distances, features), data/splits/*.json (targets, for novelty and look-alikes)
         writes reports/table1.{csv,md}, reports/table1_other_reading.csv, reports/figure4.{csv,png},
-               reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png},
+               reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png}, reports/lookalikes.png,
                reports/generalisation.{csv,md,png}, reports/trajectories.png,
                reports/metrics.json, reports/index.md
 """
@@ -27,7 +27,8 @@ from pipeline.common.layout import EVALUATIONS, GENERALISATION, MODELS, NAV_REPO
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
-from pipeline.nav.figures import plot_curves_vs_time, plot_figure4, plot_generalisation, plot_novelty, plot_trajectories
+from pipeline.nav.figures import (plot_curves_vs_time, plot_figure4, plot_generalisation, plot_lookalikes, plot_novelty,
+                                  plot_trajectories)
 from pipeline.nav.metrics import AGGREGATIONS, BASELINE, INTERVAL_SHORT, INTERVALS, geometric_table1, table1
 from pipeline.nav.records import (
     novelty_table,
@@ -74,7 +75,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     phases = training_phases(training)
     curves = rp.curves_data(training)
     facts = scene_facts(root, names)
-    nov = rp.novelty_data(records[records.schedule.isin(schedules)], novelty_table(root / "data", names))
+    nov = rp.novelty_data(records[records.schedule.isin(list(schedules) + ["random"])],
+                          novelty_table(root / "data", names))
     gen_frames = []
     traces: list[dict] = []
     for seed in seeds:
@@ -110,6 +112,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         nov.to_csv(tmp / "novelty.csv", index=False, float_format="%.4f")
         plot_novelty(nov, schedules, tmp / "novelty.png")
         nov_md = rp.novelty_markdown(nov, schedules)
+        plot_lookalikes(nov, schedules, tmp / "lookalikes.png")
+        alike_md = rp.lookalike_markdown(nov, list(schedules) + ["random"]) + "\n" + rp.hard_targets_markdown(nov, schedules)
         abs_md = rp.absolute_markdown(records, order)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
         curves.to_csv(tmp / "learning_curves.csv", index=False, float_format="%.4f")
@@ -136,6 +140,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         write_json(tmp / "metrics.json", metrics)
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
                              bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md,
+                             alike_md=alike_md,
                              **({"table_intro": rp.GEOMETRIC_INTRO, "claims_rule": rp.PAIRED_RULE}
                                 if aggregation == "geometric" else {}))
         (tmp / "index.md").write_text(index)

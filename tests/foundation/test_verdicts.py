@@ -53,3 +53,65 @@ def test_novelty_is_the_nearest_training_target_by_hand():
     out = novelty_data(rec, nov).set_index("target")
     assert out.loc[1, "ratio"] == pytest.approx(6 / 2) and out.loc[3, "ratio"] == pytest.approx(3.0)
     assert out.loc[3, "novelty"] == 3
+
+
+def _line_distances():
+    # a line 0 - 1 - 2 - 3 - 4, both ways: steps = |i - j|
+    return np.abs(np.arange(5)[:, None] - np.arange(5)[None, :])
+
+
+def test_the_lookalike_is_the_most_similar_training_target_and_its_distance_by_hand():
+    from pipeline.nav.report import lookalike_of
+
+    f = np.array([[1.0, 0.0], [0.0, 1.0], [0.9, 0.1], [0.6, 0.8], [0.1, 1.0]])
+    # target 2 points almost as 0 does (cosine 0.994), target 1 almost as 4 (0.995); 3 trains but is
+    # less alike to either; 0 is 2 steps from 2, 4 is 3 steps from 1
+    d = _line_distances()
+    d[2, 0], d[1, 4] = 7, 6  # one-way detours back: the distance counted is from the look-alike to the target
+    got = lookalike_of(f, d, train_targets=[0, 3, 4], eval_targets=[2, 1])
+    assert got[2][0] == 0 and got[2][2] == 2 and got[2][1] == pytest.approx(0.9 / np.hypot(0.9, 0.1))
+    assert got[1][0] == 4 and got[1][2] == 3 and got[1][1] == pytest.approx(1.0 / np.hypot(0.1, 1.0))
+    assert lookalike_of(f, _line_distances(), [], [2]) == {2: (-1, pytest.approx(np.nan, nan_ok=True), -1)}
+
+
+def _lookalike_data():
+    from pipeline.nav.report import novelty_data
+
+    trials = []
+    # il1 reaches target 1 (look-alike 2 steps away) always; target 3 (look-alike 9 steps away) in
+    # one trial of four, its failed trials ending 8, 9 and 12 steps from it; random reaches both
+    for start, ok, end in [(0, True, 0), (2, True, 0)]:
+        trials.append(dict(schedule="il1", seed=0, scene="a", target=1, start=start, steps=5, success=ok,
+                           shortest=2, final_distance=end))
+    for start, ok, end in [(0, True, 0), (1, False, 8), (2, False, 9), (4, False, 12)]:
+        trials.append(dict(schedule="il1", seed=0, scene="a", target=3, start=start, steps=10 if ok else 100,
+                           success=ok, shortest=3, final_distance=end))
+    for t in (1, 3):
+        trials.append(dict(schedule="random", seed=0, scene="a", target=t, start=0, steps=50, success=True,
+                           shortest=2, final_distance=0))
+    nov = pd.DataFrame({"scene": ["a", "a"], "target": [1, 3], "novelty": [1, 1], "lookalike": [7, 8],
+                        "lookalike_cosine": [0.95, 0.993], "lookalike_distance": [2, 9]})
+    return novelty_data(pd.DataFrame(trials), nov)
+
+
+def test_failed_trials_end_where_the_records_say_and_the_bands_count_targets():
+    from pipeline.nav.report import lookalike_markdown, novelty_markdown
+
+    data = _lookalike_data()
+    il1 = data[data.schedule == "il1"].set_index("target")
+    assert il1.loc[3, "success_rate"] == pytest.approx(0.25) and il1.loc[3, "failed_final_distance"] == 9.0
+    assert np.isnan(il1.loc[1, "failed_final_distance"])  # no failed trial
+    md = lookalike_markdown(data, ["il1", "random"])
+    row = next(line for line in md.splitlines() if line.startswith("| IL 1 |"))
+    assert row.startswith("| IL 1 | 100.0% (n=1) | - | 25.0% (n=1) | - |")
+    assert "1 of 2 target-seed pairs have a twin" in md            # target 3's cosine 0.993 >= 0.99
+    assert "this axis does not vary" in novelty_markdown(data, ["il1"])  # every novelty is 1
+
+
+def test_hard_targets_lists_only_what_the_trained_schedules_miss():
+    from pipeline.nav.report import hard_targets_markdown
+
+    md = hard_targets_markdown(_lookalike_data(), ["il1"])
+    rows = [line for line in md.splitlines() if line.startswith("| 0 |")]
+    assert rows == ["| 0 | a | 3 | 3.0 | 8, 0.993, 9 | 25.0% | 9 | 100.0% |"]
+    assert "No unseen target" in hard_targets_markdown(_lookalike_data(), ["il1"], below=0.2)

@@ -54,3 +54,19 @@ def test_pixel_twins_and_the_nearest_images():
     flat = np.full((2, 4, 4, 3), 10, np.uint8)
     flat[1] += 6
     assert np.isclose(nearest_image_rms(flat), 6.0)
+
+
+def test_most_alike_looks_only_among_the_pool_and_never_at_itself():
+    from pipeline.scenes.lookalikes import most_alike
+
+    f = _features()  # 4 is 1 scaled, 5 is 2 plus a little noise
+    unit = f / np.linalg.norm(f, axis=1, keepdims=True)
+    alike, cos = most_alike(f, [1, 4, 2], among=[1, 3, 4])
+    assert alike[:2].tolist() == [4, 1] and cos[:2] == pytest.approx([1.0, 1.0])
+    # 2's twin (5) is outside the pool: its look-alike is the best of 1, 3 and 4 by hand
+    by_hand = {j: float(unit[2] @ unit[j]) for j in (1, 3, 4)}
+    assert cos[2] == pytest.approx(max(by_hand.values())) and cos[2] < lookalikes(f).cosine[2]
+    assert by_hand[int(alike[2])] == pytest.approx(cos[2])
+    alone = most_alike(f, [0], among=[0])
+    assert alone[0].tolist() == [-1] and np.isnan(alone[1][0])
+    assert most_alike(f, [0], among=[])[0].tolist() == [-1]
