@@ -87,27 +87,28 @@ stages:
             cache: false
 
   splits:
-    foreach: ${scenes.names}
-    do:
-      cmd: python -m pipeline.stages.splits --scene ${item}
-      deps:
-        - pipeline/stages/splits.py
-        - pipeline/common/cli.py
-        - pipeline/common/errors.py
-        - pipeline/common/io.py
-        - pipeline/common/layout.py
-        - pipeline/common/params.py
-        - pipeline/common/seeding.py
-        - pipeline/nav/splits.py
-        - pipeline/scenes/contract.py
-        - pipeline/scenes/graph.py
-        - pipeline/scenes/lookalikes.py
-        - data/params_checked
-        - data/scenes/${item}.h5
-      params:
-        - splits
-      outs:
-        - data/splits/${item}.json
+    matrix:
+      scene: ${scenes.names}
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.splits --scene ${item.scene} --seed ${item.seed}
+    deps:
+      - pipeline/stages/splits.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/splits.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/graph.py
+      - pipeline/scenes/lookalikes.py
+      - data/params_checked
+      - data/scenes/${item.scene}.h5
+    params:
+      - splits
+    outs:
+      - data/splits/seed${item.seed}/${item.scene}.json
 
   experts:
     foreach: ${scenes.names}
@@ -125,7 +126,6 @@ stages:
         - pipeline/scenes/graph.py
         - data/params_checked
         - data/scenes/${item}.h5
-        - data/splits/${item}.json
       params:
         - experts.all_pairs_max_states
       outs:
@@ -155,29 +155,30 @@ stages:
         - reports/scenes/${item}
 
   datasets:
-    foreach: ${scenes.names}
-    do:
-      cmd: python -m pipeline.stages.datasets --scene ${item}
-      deps:
-        - pipeline/stages/datasets.py
-        - pipeline/common/cli.py
-        - pipeline/common/errors.py
-        - pipeline/common/io.py
-        - pipeline/common/layout.py
-        - pipeline/common/params.py
-        - pipeline/common/seeding.py
-        - pipeline/nav/datasets.py
-        - pipeline/scenes/contract.py
-        - pipeline/scenes/graph.py
-        - data/params_checked
-        - data/scenes/${item}.h5
-        - data/experts/${item}.h5
-        - data/splits/${item}.json
-      params:
-        - train.datasets_seed
-      outs:
-        - data/datasets/${item}.npz
-        - data/datasets/${item}.json
+    matrix:
+      scene: ${scenes.names}
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.datasets --scene ${item.scene} --seed ${item.seed}
+    deps:
+      - pipeline/stages/datasets.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/datasets.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/graph.py
+      - data/params_checked
+      - data/scenes/${item.scene}.h5
+      - data/experts/${item.scene}.h5
+      - data/splits/seed${item.seed}/${item.scene}.json
+    params:
+      - train.datasets_seed
+    outs:
+      - data/datasets/seed${item.seed}/${item.scene}.npz
+      - data/datasets/seed${item.seed}/${item.scene}.json
 
   # The end state of each schedule in train.prefixes (a schedule that begins others): the train
   # stages continue from it instead of training the shared phases again (pipeline/stages/train.py).
@@ -215,9 +216,9 @@ stages:
       - pipeline/scenes/graph.py
       - data/params_checked
       - data/scenes
-      - data/splits
+      - data/splits/seed${item.seed}
       - data/experts
-      - data/datasets
+      - data/datasets/seed${item.seed}
     params:
       - scenes.names
       - schedules.${item.prefix}
@@ -269,9 +270,9 @@ stages:
       - pipeline/scenes/graph.py
       - data/params_checked
       - data/scenes
-      - data/splits
+      - data/splits/seed${item.seed}
       - data/experts
-      - data/datasets
+      - data/datasets/seed${item.seed}
       - models/nav/.end/seed${item.seed}
     params:
       - scenes.names
@@ -328,7 +329,7 @@ stages:
       - data/params_checked
       - models/nav/${item.schedule}/seed${item.seed}/model.pt
       - data/scenes
-      - data/splits
+      - data/splits/seed${item.seed}
     params:
       - scenes.names
       - evaluation
@@ -336,31 +337,32 @@ stages:
       - evaluations/${item.schedule}/seed${item.seed}
 
   evaluate_reference:
-    foreach: [random, oracle]
-    do:
-      cmd: python -m pipeline.stages.evaluate --schedule ${item} --seed 0
-      deps:
-        - pipeline/stages/evaluate.py
-        - pipeline/common/cli.py
-        - pipeline/common/errors.py
-        - pipeline/common/io.py
-        - pipeline/common/layout.py
-        - pipeline/common/params.py
-        - pipeline/common/progress.py
-        - pipeline/common/seeding.py
-        - pipeline/nav/evaluation.py
-        - pipeline/nav/model.py
-        - pipeline/nav/splits.py
-        - pipeline/scenes/contract.py
-        - pipeline/scenes/graph.py
-        - data/params_checked
-        - data/scenes
-        - data/splits
-      params:
-        - scenes.names
-        - evaluation
-      outs:
-        - evaluations/${item}/seed0
+    matrix:
+      policy: [random, oracle]
+      seed: ${train.seeds}
+    cmd: python -m pipeline.stages.evaluate --schedule ${item.policy} --seed ${item.seed}
+    deps:
+      - pipeline/stages/evaluate.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/progress.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
+      - pipeline/nav/splits.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/graph.py
+      - data/params_checked
+      - data/scenes
+      - data/splits/seed${item.seed}
+    params:
+      - scenes.names
+      - evaluation
+    outs:
+      - evaluations/${item.policy}/seed${item.seed}
 
   generalise:
     foreach: ${train.seeds}
@@ -384,7 +386,7 @@ stages:
         - data/params_checked
         - models/nav/${generalisation.schedule}/seed${item}/model.pt
         - data/scenes
-        - data/splits
+        - data/splits/seed${item}
       params:
         - scenes.names
         - generalisation

@@ -58,7 +58,7 @@ def run_ladder(ladder: list[str], schedules: list[str], overrides: list[str], ou
         dest = out / f"T{rung}"
         dest.mkdir(parents=True, exist_ok=True)
         for scene in scenes:
-            shutil.copy(Path("data/splits") / f"{scene}.json", dest / f"{scene}.json")
+            shutil.copy(Path("data/splits/seed0") / f"{scene}.json", dest / f"{scene}.json")
         for schedule in schedules:
             t0 = time.perf_counter()
             _stage("pipeline.stages.train", "--schedule", schedule, "--seed", "0")
@@ -66,7 +66,7 @@ def run_ladder(ladder: list[str], schedules: list[str], overrides: list[str], ou
             _stage("pipeline.stages.evaluate", "--schedule", schedule, "--seed", "0")
             t2 = time.perf_counter()
             shutil.copytree(Path("evaluations") / schedule / "seed0", dest / schedule, dirs_exist_ok=True)
-            shutil.copy(Path("models") / schedule / "seed0" / "phases.json", dest / schedule / "phases.json")
+            shutil.copy(Path("models/nav") / schedule / "seed0" / "phases.json", dest / schedule / "phases.json")
             (dest / schedule / "seconds.json").write_text(json.dumps({"train": t1 - t0, "evaluate": t2 - t1}))
             print(f"  {schedule}: train {t1 - t0:.0f} s, evaluate {t2 - t1:.0f} s", flush=True)
     if not (out / "random").exists():

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             drl[k] = _value(v)
     cfg = train_config({**{k: v for k, v in params["train"].items() if k not in ("drl", "env")}, "drl": drl,
                         "env": env})
-    scenes = load_scene_set(args.scenes, Path("data/scenes"), Path("data/splits"), Path("data/experts"))
+    scenes = load_scene_set(args.scenes, Path("data/scenes"), Path("data/splits/seed0"), Path("data/experts"))
     # keep the first k training targets of each scene
     from pipeline.nav.env import NavScene, SceneSet
 

@@ -157,7 +157,7 @@ def main() -> None:
 
     params = yaml.safe_load(Path("params.yaml").read_text())
     cfg = train_config(params["train"])
-    full = load_scene_set([args.scene], Path("data/scenes"), Path("data/splits"), Path("data/experts"))
+    full = load_scene_set([args.scene], Path("data/scenes"), Path("data/splits/seed0"), Path("data/experts"))
     s0 = full.scenes[0]
     scene = NavScene(s0.name, s0.features, s0.graph, s0.train_targets[: args.targets], s0.train_dist[: args.targets])
     scenes = SceneSet([scene])
@@ -203,7 +203,7 @@ def main() -> None:
                   f"{curve_a[-1][2]['ratio']:.2f}), (b) {ttq_b:.1f} s -> (b) is > {curve_a[-1][0] / ttq_b:.1f}x sooner")
         result["a"] = {"seconds": ttq_a, "curve": [(t, f, q["ratio"]) for t, f, q in curve_a]}
 
-    bc_data = [read_bc_dataset(Path("data/datasets") / f"{args.scene}.npz")]
+    bc_data = [read_bc_dataset(Path("data/datasets/seed0") / f"{args.scene}.npz")]
     keep = set(scene.train_targets.tolist())
     ds = bc_data[0]
     m = np.isin(ds.target, list(keep))

@@ -22,12 +22,12 @@ defaults:
   - optional profile: null   # `profile=smoke` shrinks every stage so the whole pipeline runs in minutes
 
 experts:
-  # Full all-pairs breadth-first search up to this many states; above it, one reverse BFS per
-  # needed target (the split's training and evaluation targets), so memory is O(targets x N).
+  # The expert table holds every pair of states (one table serves every seed's split); a scene
+  # with more states than this is refused (the table takes about 5 x states^2 bytes).
   all_pairs_max_states: 4000
 
 splits:
-  seed: 2017
+  seed: 2017                 # split k, used by training seed k of every schedule, is drawn with seed + k
   num_eval_targets: 5        # unseen targets per scene (the study: 5)
   num_starts: 100            # random start states per evaluation target (the study: 100)
   # Training targets per scene, drawn from the states that are not evaluation targets: a whole

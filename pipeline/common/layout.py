@@ -9,9 +9,9 @@ from pathlib import Path
 PARAMS_CHECKED = Path("data/params_checked")  # check_params -> every stage
 SCENES = Path("data/scenes")                  # scenes@<scene>: <scene>.h5
 SCENE_BUILDS = Path("data/scene_builds")      # scenes@<scene>: <scene>.json, the build's wall time (kept out of the dump, so an identical rebuild keeps its bytes)
-SPLITS = Path("data/splits")                  # splits@<scene>: <scene>.json
+SPLITS = Path("data/splits")                  # splits@<scene>-<seed>: seed<seed>/<scene>.json (split k for seed k)
 EXPERTS = Path("data/experts")                # experts@<scene>: <scene>.h5 and its report <scene>.json
-DATASETS = Path("data/datasets")              # datasets@<scene>: <scene>.npz and its summary <scene>.json
+DATASETS = Path("data/datasets")              # datasets@<scene>-<seed>: seed<seed>/<scene>.npz and its summary <scene>.json
 MODELS = Path("models/nav")                    # train@<schedule>-<seed>: <schedule>/seed<seed>/
 # train_prefix@<schedule>-<seed>: models/nav/.end/seed<seed>/<schedule>.pt -> train (end_state_file)
 EVALUATIONS = Path("evaluations")             # evaluate@..., evaluate_reference@...: <schedule>/seed<seed>/
@@ -28,8 +28,14 @@ def scene_build_file(name: str, root: str | Path = ".") -> Path:
     return Path(root) / SCENE_BUILDS / f"{name}.json"
 
 
-def split_file(name: str, root: str | Path = ".") -> Path:
-    return Path(root) / SPLITS / f"{name}.json"
+def split_dir(seed: int, root: str | Path = ".") -> Path:
+    """The splits of one seed, one file per scene: seed k of every schedule trains and is
+    evaluated on split k (paired splits), so its intervals include the draw of targets."""
+    return Path(root) / SPLITS / f"seed{seed}"
+
+
+def split_file(name: str, seed: int, root: str | Path = ".") -> Path:
+    return split_dir(seed, root) / f"{name}.json"
 
 
 def expert_file(name: str, root: str | Path = ".", suffix: str = ".h5") -> Path:
@@ -37,9 +43,9 @@ def expert_file(name: str, root: str | Path = ".", suffix: str = ".h5") -> Path:
     return Path(root) / EXPERTS / f"{name}{suffix}"
 
 
-def dataset_file(name: str, root: str | Path = ".", suffix: str = ".npz") -> Path:
-    """The BC dataset (``.npz``) or its summary (``suffix=".json"``)."""
-    return Path(root) / DATASETS / f"{name}{suffix}"
+def dataset_file(name: str, seed: int, root: str | Path = ".", suffix: str = ".npz") -> Path:
+    """The BC dataset of one seed's split (``.npz``) or its summary (``suffix=".json"``)."""
+    return Path(root) / DATASETS / f"seed{seed}" / f"{name}{suffix}"
 
 
 def model_dir(schedule: str, seed: int, root: str | Path = ".") -> Path:

@@ -232,8 +232,8 @@ def run_episodes_loop(model, head, features, graph, targets, starts, *, max_step
 
 
 REFERENCE_POLICIES = ("random", "oracle")
-"""the policies evaluated beside the trained schedules (stage `evaluate_reference@<name>`, once,
-seed 0): the reference rows of Table 1"""
+"""the policies evaluated beside the trained schedules (stage `evaluate_reference@<name>-<seed>`,
+on split k for seed k): the reference rows of Table 1"""
 
 
 

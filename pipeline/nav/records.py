@@ -11,25 +11,24 @@ import h5py
 import numpy as np
 import pandas as pd
 
-from pipeline.common.layout import scene_build_file, scene_file
+from pipeline.common.layout import scene_build_file, scene_file, split_file
 from pipeline.common.params import ConfigError
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
 
 
 def read_records(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
-    """Every evaluation's trials. The reference policies train nothing and are evaluated once
-    (seed 0) on the split every seed shares, so their trials are listed under every seed: each
-    seed's reference row is then normalised by that seed's DRL 1, as every trained row is."""
+    """Every evaluation's trials, of the trained schedules and of the reference policies, for
+    every seed: seed k of each (a reference policy too) ran on split k, so each seed's rows are
+    normalised by that seed's DRL 1 on the same targets."""
     frames = []
     for sched in list(schedules) + list(REFERENCE_POLICIES):
-        for seed in (seeds if sched not in REFERENCE_POLICIES else [0]):
+        for seed in seeds:
             path = eval_dir / sched / f"seed{seed}" / "episodes.csv"
             if not path.exists():
-                stage = f"evaluate_reference@{sched}" if sched in REFERENCE_POLICIES else f"evaluate@{sched}-{seed}"
-                raise ConfigError(f"{path}: missing; run `dvc repro {stage}`")
-            df = read_episodes(path)
-            frames += [df.assign(seed=k) for k in seeds] if sched in REFERENCE_POLICIES else [df]
+                stage = "evaluate_reference" if sched in REFERENCE_POLICIES else "evaluate"
+                raise ConfigError(f"{path}: missing; run `dvc repro {stage}@{sched}-{seed}`")
+            frames.append(read_episodes(path))
     return pd.concat(frames, ignore_index=True)
 
 
@@ -61,7 +60,7 @@ def read_summaries(eval_dir: Path, schedules: Sequence[str], seeds: Sequence[int
     """One row per evaluation stage's summary.json (wall time, agent-steps, training phases)."""
     rows = []
     for sched in list(schedules) + list(REFERENCE_POLICIES):
-        for seed in (seeds if sched not in REFERENCE_POLICIES else [0]):
+        for seed in seeds:
             path = eval_dir / sched / f"seed{seed}" / "summary.json"
             if path.exists():
                 rows.append({"schedule": sched, "seed": seed, **json.loads(path.read_text())})
@@ -116,27 +115,29 @@ def scene_facts(root: Path, names: Sequence[str]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def novelty_table(data_dir: Path, names: Sequence[str]) -> pd.DataFrame:
-    """``scene, target, novelty, lookalike, lookalike_cosine, lookalike_distance`` for every
-    evaluation target of the splits (see :func:`pipeline.nav.report.novelty` and
+def novelty_table(root: Path, names: Sequence[str], seeds: Sequence[int]) -> pd.DataFrame:
+    """``seed, scene, target, novelty, lookalike, lookalike_cosine, lookalike_distance`` for every
+    evaluation target of every seed's split (see :func:`pipeline.nav.report.novelty` and
     :func:`pipeline.nav.report.lookalike_of`)."""
     from pipeline.nav.splits import Split
     from pipeline.scenes.contract import read_scene
 
     rows = []
     for name in names:
-        split = Split.from_dict(json.loads((data_dir / "splits" / f"{name}.json").read_text()))
-        scene = read_scene(data_dir / "scenes" / f"{name}.h5", load_observation=False, check_distances=False)
+        path = scene_file(name, root)
+        scene = read_scene(path, load_observation=False, check_distances=False)
         if scene.distance is None:
-            raise ConfigError(f"{data_dir / 'scenes' / f'{name}.h5'}: stores no shortest_path_distance; the "
-                              "report needs it for the novelty of each unseen target")
-        dist = scene.distance
-        near = rp.novelty(dist, split.train_targets, split.eval_targets)
-        alike = rp.lookalike_of(scene.features(), dist, split.train_targets, split.eval_targets)
-        rows += [{"scene": name, "target": t, "novelty": near[t], "lookalike": alike[t][0],
-                  "lookalike_cosine": alike[t][1], "lookalike_distance": alike[t][2]} for t in split.eval_targets]
+            raise ConfigError(f"{path}: stores no shortest_path_distance; the report needs it for the novelty "
+                              "of each unseen target")
+        for seed in seeds:
+            split = Split.from_dict(json.loads(split_file(name, seed, root).read_text()))
+            near = rp.novelty(scene.distance, split.train_targets, split.eval_targets)
+            alike = rp.lookalike_of(scene.features(), scene.distance, split.train_targets, split.eval_targets)
+            rows += [{"seed": int(seed), "scene": name, "target": t, "novelty": near[t], "lookalike": alike[t][0],
+                      "lookalike_cosine": alike[t][1], "lookalike_distance": alike[t][2]}
+                     for t in split.eval_targets]
     return pd.DataFrame(rows, columns=NOVELTY_COLUMNS)
 
 
-NOVELTY_COLUMNS = ["scene", "target", "novelty", "lookalike", "lookalike_cosine", "lookalike_distance"]
+NOVELTY_COLUMNS = ["seed", "scene", "target", "novelty", "lookalike", "lookalike_cosine", "lookalike_distance"]
 

@@ -10,7 +10,7 @@ draw of evaluation targets contains one.
     python -m pipeline.scenes.lookalikes data/scenes/*.h5 [--threshold 0.999]
 
 prints, per scene dump, the states with a look-alike, the evaluation targets of its split
-(``data/splits/<scene>.json``, when there is one) that have one, the chance that a draw of as
+(``data/splits/seed0/<scene>.json``, when there is one) that have one, the chance that a draw of as
 many targets from the states outside the split's evaluation targets holds one, the states whose
 image is pixel-identical to another's, and how close the two nearest images are.
 """
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dumps", nargs="+", type=Path)
     ap.add_argument("--threshold", type=float, default=0.999, help="cosine at or above which two states look alike")
-    ap.add_argument("--splits", type=Path, default=Path("data/splits"))
+    ap.add_argument("--splits", type=Path, default=Path("data/splits/seed0"), help="one seed's splits")
     args = ap.parse_args(argv)
     print(f"| scene | states | with a look-alike (cosine >= {args.threshold}) | evaluation targets with one | "
           "chance a draw of as many holds one | pixel-identical to another | nearest two images (RMS) |")

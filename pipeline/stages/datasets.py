@@ -1,11 +1,13 @@
-"""Stage `datasets@<scene>`: behavioural-cloning samples over the scene's training targets.
+"""Stage `datasets@<scene>-<seed>`: behavioural-cloning samples over the training targets of one
+seed's split.
 
-    python -m pipeline.stages.datasets --scene bathroom_02
-        -> data/datasets/bathroom_02.npz    history (M, 4), target, optimal bits, form (indices, no features)
-        -> data/datasets/bathroom_02.json   counts per form
+    python -m pipeline.stages.datasets --scene bathroom_02 --seed 0
+        -> data/datasets/seed0/bathroom_02.npz    history (M, 4), target, optimal bits, form (indices, no features)
+        -> data/datasets/seed0/bathroom_02.json   counts per form
 
 Both history forms of Kim's section 4.5 (see :mod:`pipeline.nav.datasets`); predecessors along
-optimal paths are drawn with a numpy Generator seeded from ``train.datasets_seed`` and the scene.
+optimal paths are drawn with a numpy Generator seeded from ``train.datasets_seed + seed`` and the
+scene.
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ from pipeline.scenes.contract import read_scene
 
 
 def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed: int, out: Path, report: Path) -> BCDataset:
-    t0 = time.perf_counter()
     split = json.loads(Path(split_path).read_text())
     with h5py.File(expert_path, "r") as fh:
         targets = fh["targets"][()].astype(np.int64)
@@ -43,7 +44,7 @@ def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed:
     assert not leak, f"evaluation targets {sorted(leak)} appear in the BC data"
     write_bc_dataset(out, ds)
     summary: dict[str, Any] = {"scene": scene, "num_states": int(n), "num_train_targets": len(split["train_targets"]),
-                               "samples": len(ds), "seconds": round(time.perf_counter() - t0, 3),
+                               "samples": len(ds),  # no wall time: a rebuild keeps its bytes
                                **{f"samples_{f}": int((ds.form == i).sum()) for i, f in enumerate(FORMS)}}
     write_json(report, summary)
     return ds
@@ -51,11 +52,12 @@ def run(scene: str, scene_path: Path, expert_path: Path, split_path: Path, seed:
 
 @cli
 def main(argv: list[str] | None = None) -> int:
-    args, params = scene_stage_args(__doc__, argv)
-    n = args.scene
-    ds = run(n, scene_file(n), expert_file(n), split_file(n), int(get(params, "train.datasets_seed")), dataset_file(n),
-             dataset_file(n, suffix=".json"))
-    print(f"datasets {args.scene}: {len(ds)} samples ({', '.join(FORMS)})")
+    args, params = scene_stage_args(__doc__, argv, seed={"type": int, "default": 0})
+    n, k = args.scene, args.seed
+    t0 = time.perf_counter()
+    ds = run(n, scene_file(n), expert_file(n), split_file(n, k), int(get(params, "train.datasets_seed")) + k,
+             dataset_file(n, k), dataset_file(n, k, suffix=".json"))
+    print(f"datasets {n} seed {k}: {len(ds)} samples ({', '.join(FORMS)}), {time.perf_counter() - t0:.1f} s")
     return 0
 
 

@@ -1,7 +1,7 @@
 """Stage `evaluate@<schedule>-<seed>`: unseen-target evaluation of one trained model.
 
     python -m pipeline.stages.evaluate --schedule drl1 --seed 0
-        reads  models/nav/<schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
+        reads  models/nav/<schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/seed<seed>/*.json
         writes evaluations/<schedule>/seed<seed>/episodes.csv   one row per episode
                evaluations/<schedule>/seed<seed>/summary.json   success rate, steps, wall time
 
@@ -23,7 +23,7 @@ import torch
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
-from pipeline.common.layout import SCENES, SPLITS, evaluation_dir, model_dir
+from pipeline.common.layout import SCENES, evaluation_dir, model_dir, split_dir
 from pipeline.common.params import get, load_params
 from pipeline.common.seeding import derive_seed
 from pipeline.nav.evaluation import (
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     names = list(get(params, "scenes.names"))
     cfg = get(params, "evaluation")
     t0 = time.perf_counter()
-    scenes = load_scenes(names, SCENES, SPLITS)
+    scenes = load_scenes(names, SCENES, split_dir(args.seed))  # seed k: split k, the one it trained on
     model_path = model_dir(args.schedule, args.seed) / "model.pt"
     records = run(args.schedule, args.seed, scenes, model_path=model_path, max_steps=int(cfg["max_steps"]),
                   eval_seed=int(cfg["seed"]), progress=True)

@@ -1,7 +1,7 @@
 """Stage `generalise@<seed>`: the re-implementation study's evaluations of one DRL model.
 
     python -m pipeline.stages.generalise --seed 0
-        reads  models/nav/<generalisation.schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/*.json
+        reads  models/nav/<generalisation.schedule>/seed<seed>/model.pt, data/scenes/*.h5, data/splits/seed<seed>/*.json
         writes evaluations/generalisation/seed<seed>/episodes.csv  per-episode logs (length, return,
                                                                     initial and final shortest distance)
                evaluations/generalisation/seed<seed>/traces.json   a few trajectories (state ids) to draw
@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
-from pipeline.common.layout import SCENES, SPLITS, generalisation_dir, model_dir
+from pipeline.common.layout import SCENES, generalisation_dir, model_dir, split_dir
 from pipeline.common.params import build_dataclass, get, load_params
 from pipeline.nav.env import EnvConfig
 from pipeline.nav.evaluation import check_compatible, load_scenes
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     set_threads()
     params = load_params(args.params)
     cfg = get(params, "generalisation")
-    scenes = load_scenes(list(get(params, "scenes.names")), SCENES, SPLITS)
+    scenes = load_scenes(list(get(params, "scenes.names")), SCENES, split_dir(args.seed))
     model_path = model_dir(str(cfg["schedule"]), args.seed) / "model.pt"
     env = build_dataclass(EnvConfig, get(params, "train.env"), "train.env")
     r = run(model_path, scenes, cfg, generalisation_dir(args.seed), env)

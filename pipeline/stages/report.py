@@ -3,7 +3,7 @@
     python -m pipeline.stages.report
         reads  evaluations/*/seed*/{episodes.csv,summary.json}, evaluations/generalisation/seed*/,
                models/nav/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps,
-               distances, features), data/splits/*.json (targets, for novelty and look-alikes)
+               distances, features), data/splits/seed*/*.json (targets, for novelty and look-alikes)
         writes reports/table1.{csv,md}, reports/table1_other_reading.csv, reports/figure4.{csv,png},
                reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png}, reports/lookalikes.png,
                reports/generalisation.{csv,md,png}, reports/trajectories.png,
@@ -76,7 +76,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     curves = rp.curves_data(training)
     facts = scene_facts(root, names)
     nov = rp.novelty_data(records[records.schedule.isin(list(schedules) + ["random"])],
-                          novelty_table(root / "data", names))
+                          novelty_table(root, names, seeds))
     gen_frames = []
     traces: list[dict] = []
     for seed in seeds:

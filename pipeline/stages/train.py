@@ -43,13 +43,13 @@ from pipeline.common.io import atomic_path, write_json
 from pipeline.common.layout import (
     EXPERTS,
     SCENES,
-    SPLITS,
     dataset_file,
     end_state_file,
     expert_file,
     model_dir,
     resume_file,
     scene_file,
+    split_dir,
     split_file,
 )
 from pipeline.common.params import ConfigError, get, load_params
@@ -212,13 +212,14 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
         best = longest_prefix(schedule, prefixes)
         start_from = end_state_file(best.name, seed, root) if best is not None else None
     for n in schedule.scenes:
-        need = [split_file(n, root), expert_file(n, root), dataset_file(n, root)]
+        need = [split_file(n, seed, root), expert_file(n, root), dataset_file(n, seed, root)]
         for path in need:
             if not path.exists():
                 raise ConfigError(f"{path}: not found; run `dvc repro` for the stages before train")
-    scenes = load_scene_set(schedule.scenes, root / SCENES, root / SPLITS, root / EXPERTS)
-    bc_data = [read_bc_dataset(dataset_file(n, root)) for n in schedule.scenes]
-    monitor = build_monitor(scenes, bc_data, cfg, root / SPLITS, root / EXPERTS) \
+    # Seed k trains on split k (its own training and evaluation targets) and split k's BC data.
+    scenes = load_scene_set(schedule.scenes, root / SCENES, split_dir(seed, root), root / EXPERTS)
+    bc_data = [read_bc_dataset(dataset_file(n, seed, root)) for n in schedule.scenes]
+    monitor = build_monitor(scenes, bc_data, cfg, split_dir(seed, root), root / EXPERTS) \
         if cfg.monitor.points else None
     resume = resume_file(schedule_name, seed, root)
     live = LiveLog(model_dir(schedule_name, seed, root) / "dvclive") if outputs else None

@@ -219,7 +219,7 @@ def test_scenes_and_experts_hold_numbers(smoke_repo):
         report = json.loads((repo / "data/experts" / f"{name}.json").read_text())
         assert report["num_states"] > 0 and report["max_distance"] > 0 and report["reachable_fraction"] > 0.5
         assert report["verified_against_dump"] is True
-        split = json.loads((repo / "data/splits" / f"{name}.json").read_text())
+        split = json.loads((repo / "data/splits/seed0" / f"{name}.json").read_text())
         assert len(split["eval_targets"]) == params["splits"]["num_eval_targets"]
         assert list((repo / "reports/scenes" / name).glob("*.png"))
 

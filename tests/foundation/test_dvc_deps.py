@@ -104,11 +104,12 @@ def test_the_layout_module_names_the_paths_dvc_yaml_names():
 
     text = (Path(__file__).resolve().parents[2] / "dvc.yaml").read_text()
     paths = [v for k, v in vars(L).items() if k.isupper() and isinstance(v, Path)]
-    paths += [L.scene_file("${item}"), L.split_file("${item}"), L.expert_file("${item}"), L.dataset_file("${item}"),
-              L.expert_file("${item}", suffix=".json"), L.dataset_file("${item}", suffix=".json"),
+    paths += [L.scene_file("${item}"), L.split_file("${item.scene}", "${item.seed}"), L.split_dir("${item.seed}"),
+              L.split_dir("${item}"), L.expert_file("${item}"), L.dataset_file("${item.scene}", "${item.seed}"),
+              L.expert_file("${item}", suffix=".json"), L.dataset_file("${item.scene}", "${item.seed}", suffix=".json"),
               L.model_dir("${item.schedule}", "${item.seed}"), L.end_state_dir("${item.seed}"),
               L.end_state_file("${item.prefix}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
-              L.evaluation_dir("${item}", 0), L.generalisation_dir("${item}"),
+              L.evaluation_dir("${item.policy}", "${item.seed}"), L.generalisation_dir("${item}"),
               L.usv_model_dir(L.USV_MODELS, "${item.setup}", "${item.method}", "${item.seed}")]
     missing = [str(p) for p in paths if str(p) not in text]
     assert not missing, missing

@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pipeline.common.errors import ConfigError
 from pipeline.nav.metrics import per_target, scene_stats, spl, summary, t_interval, table1
 
 
@@ -200,23 +201,27 @@ def test_paired_close_to_uses_the_equivalence_band_on_the_log_scale(factors, exp
 
 
 def test_reference_rows_are_normalised_within_every_seed(tmp_path):
-    """The random walk is evaluated once; with two seeds its row divides by each seed's DRL 1
-    (here 10 and 40 steps against its 20: ratios 200 and 50, mean 125), not by seed 0's alone (200)."""
+    """Seed k of the random walk ran on split k; each seed's row divides by that seed's DRL 1
+    (here 10 and 40 steps against its 20 and 80: ratios 200 and 200), not by seed 0's alone (200
+    and 800)."""
     from pipeline.nav.evaluation import REFERENCE_POLICIES
     from pipeline.nav.records import read_records
 
     def write(schedule, seed, steps):
         d = tmp_path / schedule / f"seed{seed}"
         d.mkdir(parents=True)
-        pd.DataFrame(_records(schedule, 0 if schedule in REFERENCE_POLICIES else seed, "a", steps)).to_csv(
-            d / "episodes.csv", index=False)
+        pd.DataFrame(_records(schedule, seed, "a", steps)).to_csv(d / "episodes.csv", index=False)
 
     write("drl1", 0, [10, 10])
     write("drl1", 1, [40, 40])
     for ref in REFERENCE_POLICIES:
         write(ref, 0, [20, 20])
+    with pytest.raises(ConfigError, match=r"random/seed1/episodes.csv: missing; run `dvc repro evaluate_reference@random-1`"):
+        read_records(tmp_path, ["drl1"], [0, 1])
+    for ref in REFERENCE_POLICIES:
+        write(ref, 1, [80, 80])
     records = read_records(tmp_path, ["drl1"], [0, 1])
     assert sorted(records.loc[records.schedule == "random", "seed"].unique()) == [0, 1]
     t = table1(records, "drl1")
-    assert t.loc["random", "mean"] == pytest.approx((200 + 50) / 2)
+    assert t.loc["random", "mean"] == pytest.approx(200.0)
     assert t.loc["random", "seeds"] == 2

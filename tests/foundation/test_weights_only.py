@@ -46,8 +46,8 @@ def test_evaluate_stage_refuses_a_model_whose_pickle_runs_code(tmp_path, monkeyp
     split = make_split(scene.graph, scene="g", seed=0, num_eval_targets=2, num_starts=3, num_train_targets=3)
     monkeypatch.chdir(tmp_path)
     write_scene(tmp_path / "data/scenes/g.h5", scene)
-    (tmp_path / "data/splits").mkdir(parents=True)
-    (tmp_path / "data/splits/g.json").write_text(json.dumps(split.to_dict()))
+    (tmp_path / "data/splits/seed0").mkdir(parents=True)
+    (tmp_path / "data/splits/seed0/g.json").write_text(json.dumps(split.to_dict()))
     (tmp_path / "params.yaml").write_text(yaml.safe_dump({"scenes": {"names": ["g"]},
                                                           "evaluation": {"seed": 0, "max_steps": 10}}))
     marker = tmp_path / "ran"

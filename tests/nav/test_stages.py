@@ -21,7 +21,7 @@ def _build(root):
     for sc, train, ev, starts in ((grid_scene(dim=8, name="g"), [0, 9, 20, 30], [5], [1, 2, 3]),
                                   (corridor_scene(dim=8, name="c"), [0, 4], [2], [0, 1, 3])):
         write_scene(root / "data/scenes" / f"{sc.name}.h5", sc)
-        write_json(root / "data/splits" / f"{sc.name}.json", {"scene": sc.name, "seed": 0, "train_targets": train,
+        write_json(root / "data/splits/seed0" / f"{sc.name}.json", {"scene": sc.name, "seed": 0, "train_targets": train,
                                                               "eval_targets": ev, "eval_starts": {str(ev[0]): starts}})
         targets = np.array(sorted(train + ev))
         dist = distances_to(sc.graph, targets)
@@ -29,8 +29,8 @@ def _build(root):
             fh["targets"], fh["distance"] = targets, dist
             fh["optimal_actions"] = pack_mask(optimal_action_mask(sc.graph, dist))
         datasets_stage.run(sc.name, root / "data/scenes" / f"{sc.name}.h5", root / "data/experts" / f"{sc.name}.h5",
-                           root / "data/splits" / f"{sc.name}.json", 0, root / "data/datasets" / f"{sc.name}.npz",
-                           root / "data/datasets" / f"{sc.name}.json")
+                           root / "data/splits/seed0" / f"{sc.name}.json", 0,
+                           root / "data/datasets/seed0" / f"{sc.name}.npz", root / "data/datasets/seed0" / f"{sc.name}.json")
 
 
 def _params(**schedules):
@@ -43,9 +43,9 @@ def _params(**schedules):
 def test_datasets_and_train_stage_outputs(tmp_path):
     (tmp_path / "data/experts").mkdir(parents=True)
     _build(tmp_path)
-    ds = read_bc_dataset(tmp_path / "data/datasets/g.npz")
+    ds = read_bc_dataset(tmp_path / "data/datasets/seed0/g.npz")
     assert set(np.unique(ds.target)) == {0, 9, 20, 30}
-    assert json.loads((tmp_path / "data/datasets/g.json").read_text())["samples"] == len(ds)
+    assert json.loads((tmp_path / "data/datasets/seed0/g.json").read_text())["samples"] == len(ds)
     params = _params(il1_drl1={"phases": [{"algorithm": "il", "budget": {"units": 1}},
                                           {"algorithm": "drl", "budget": {"units": 1}}]})
     train_stage.run("il1_drl1", 0, params, root=tmp_path)
@@ -88,13 +88,13 @@ def test_the_monitor_probes_a_fixed_draw_of_training_targets_above_its_cap(tmp_p
 
     (tmp_path / "data/experts").mkdir(parents=True)
     _build(tmp_path)
-    scenes = train_stage.load_scene_set(["g", "c"], tmp_path / "data/scenes", tmp_path / "data/splits",
+    scenes = train_stage.load_scene_set(["g", "c"], tmp_path / "data/scenes", tmp_path / "data/splits/seed0",
                                         tmp_path / "data/experts")
-    bc = [read_bc_dataset(tmp_path / f"data/datasets/{n}.npz") for n in ("g", "c")]
+    bc = [read_bc_dataset(tmp_path / f"data/datasets/seed0/{n}.npz") for n in ("g", "c")]
 
     def monitor(cap):
         cfg = train_config({**_params()["train"], "monitor": {"max_train_targets": cap, "starts_per_target": 3}})
-        return train_stage.build_monitor(scenes, bc, cfg, tmp_path / "data/splits", tmp_path / "data/experts")
+        return train_stage.build_monitor(scenes, bc, cfg, tmp_path / "data/splits/seed0", tmp_path / "data/experts")
 
     capped, full = monitor(2), monitor(4)  # g trains 4 targets, c 2
     g_probe, c_probe = capped.episodes["train"].scenes
