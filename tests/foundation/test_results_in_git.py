@@ -46,6 +46,15 @@ def test_every_uncached_output_is_tracked_by_git():
     assert "dvc.lock" in files
 
 
+def test_no_cached_output_is_tracked_by_git():
+    """A cached output (a checkpoint, a scene dump) belongs in DVC's cache and remote, never in
+    git: nine 18 MB checkpoints once slipped into a commit because nothing ignored them."""
+    cached = _cached_outputs()
+    leaked = [t for t in _tracked() if t in cached or any(t.startswith(c.rstrip("/") + "/") for c in cached)]
+    assert not leaked, (f"{len(leaked)} files that dvc.yaml declares as cached outputs are tracked by git, e.g. "
+                        f"{leaked[:5]}; `git rm --cached` them and ignore them in .gitignore")
+
+
 @pytest.mark.slow
 def test_a_fresh_clone_misses_only_cached_outputs(tmp_path):
     clone = tmp_path / "clone"
