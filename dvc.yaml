@@ -191,6 +191,7 @@ stages:
       - pipeline/stages/train.py
       - pipeline/common/cli.py
       - pipeline/common/errors.py
+      - pipeline/common/imports.py
       - pipeline/common/io.py
       - pipeline/common/layout.py
       - pipeline/common/params.py
@@ -245,6 +246,7 @@ stages:
       - pipeline/stages/train.py
       - pipeline/common/cli.py
       - pipeline/common/errors.py
+      - pipeline/common/imports.py
       - pipeline/common/io.py
       - pipeline/common/layout.py
       - pipeline/common/params.py

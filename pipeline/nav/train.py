@@ -93,13 +93,16 @@ def _digest(*arrays: np.ndarray) -> str:
 
 
 def code_digest() -> str:
-    """The source of the training code (``pipeline/nav/`` and ``pipeline/common/``): a checkpoint
-    written by other code is not resumed."""
-    root = Path(__file__).resolve().parents[1]
+    """The source of the training code, :mod:`pipeline.nav.train` and every pipeline module it
+    imports (the files the train stages' dvc.yaml deps cover): a checkpoint or end state written by
+    other training code is not resumed or continued from, while an edit to code training never
+    reads (the report's, say) leaves it valid."""
+    from pipeline.common.imports import ROOT, import_closure
+
     h = hashlib.sha256()
-    for f in sorted([*(root / "nav").rglob("*.py"), *(root / "common").rglob("*.py")]):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
+    for rel in sorted(import_closure("pipeline.nav.train")):
+        h.update(rel.encode())
+        h.update((ROOT / rel).read_bytes())
     return h.hexdigest()[:16]
 
 

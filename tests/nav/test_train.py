@@ -397,3 +397,24 @@ def test_an_end_state_of_another_run_is_refused_naming_it(tmp_path, change, need
     with pytest.raises(InputError, match=needle) as err:
         run_schedule(sched(phases), ss, data, cfg, seed=seed, monitor=monitor, start_from=end)
     assert str(end) in str(err.value)
+
+
+def test_the_code_digest_covers_the_training_code_and_nothing_else(tmp_path, monkeypatch):
+    """An end state records the digest of the code that trained it; an edit to the report must not
+    make it look foreign (DVC would not rerun the prefix, and the train stage would refuse it),
+    while an edit to the environment must."""
+    import shutil
+
+    from pipeline.common import imports
+    from pipeline.nav.train import code_digest
+
+    shutil.copytree(imports.ROOT / "pipeline", tmp_path / "pipeline",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(imports, "ROOT", tmp_path)
+    before = code_digest()
+    with open(tmp_path / "pipeline/nav/report.py", "a") as fh:
+        fh.write("\n# an edit training never reads\n")
+    assert code_digest() == before
+    with open(tmp_path / "pipeline/nav/env.py", "a") as fh:
+        fh.write("\n# an edit to the training code\n")
+    assert code_digest() != before
