@@ -210,6 +210,25 @@ def normalised(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t
             "per_scene": per_scene, "zero_denominators": zero}
 
 
+def cap_bound_share(df: pd.DataFrame, baseline: str = BASELINE, failures: str = "cap") -> pd.DataFrame:
+    """Per schedule and Table 1 column, the share of (seed, scene) pairs whose cell is set by the
+    step cap rather than by the policy: the schedule's or the baseline's statistic is, for the
+    maximum, over a set of targets one of which failed (more than half its trials, so its average
+    is above half the cap), for the other columns, over targets more than half of which failed.
+    Such a ratio compares two caps (cap / cap = 100), not two policies. All zero under
+    ``failures="successes"``, which leaves failed trials out."""
+    pt = per_target(df, failures)
+    scheds, seeds, scenes = (sorted(pt[c].unique()) for c in ("schedule", "seed", "scene"))
+    out = pd.DataFrame(0.0, index=pd.Index(scheds, name="schedule"), columns=list(STATS))
+    if failures != "cap" or baseline not in scheds:
+        return out
+    share = pt.groupby(["schedule", "seed", "scene"])["pair_failed"].agg(["any", "mean"])
+    bound = pd.DataFrame({stat: share["any"] if stat == "max" else share["mean"] > 0.5 for stat in STATS})
+    base = bound.xs(baseline, level="schedule")
+    either = bound | base.reindex(bound.index.droplevel("schedule")).set_axis(bound.index).fillna(False).astype(bool)
+    return either.groupby(level="schedule").mean().reindex(scheds).fillna(0.0)
+
+
 def table1(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n_boot: int = 1000, seed: int = 0,
            order: Sequence[str] | None = None, failures: str = "cap") -> pd.DataFrame:
     """The study's Table 1 with 95% intervals (``interval``, see the module docstring): one row per
@@ -230,6 +249,7 @@ def table1(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n
         table = table.reindex([s for s in order if s in table.index])
     table.attrs["interval"] = INTERVALS[interval]
     table.attrs["zero_denominators"] = core["zero_denominators"]
+    table.attrs["cap_bound"] = cap_bound_share(df, baseline, failures).reindex(table.index)
     return table
 
 
@@ -323,4 +343,5 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
         table = table.reindex([s for s in order if s in table.index])
     table.attrs["interval"] = GEOMETRIC_INTERVAL
     table.attrs["dropped"] = dropped
+    table.attrs["cap_bound"] = cap_bound_share(df, baseline, failures).reindex(table.index)
     return table

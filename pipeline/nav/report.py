@@ -42,6 +42,9 @@ def _cell(row: pd.Series, stat: str) -> str:
     return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
 
 
+CAP_MARK = " ‡"
+
+
 def table1_markdown(table: pd.DataFrame) -> str:
     """Our Table 1 (mean [95% interval] over seeds) with the study's value beside each cell, the
     interval method and any zero DRL 1 values (``table.attrs``) written under it."""
@@ -49,11 +52,14 @@ def table1_markdown(table: pd.DataFrame) -> str:
         " | failed trials |"
     sep = "|" + "---|" * (3 + 2 * len(STATS))
     lines = [head, sep]
+    bound = table.attrs.get("cap_bound")
+    bound = bound if isinstance(bound, pd.DataFrame) else pd.DataFrame()
     for sched, row in table.iterrows():
         study = STUDY_TABLE1.get(sched)
         cells = []
         for i, stat in enumerate(STATS):
-            cells += [_cell(row, stat), f"{study[i]:.1f}" if study else "-"]
+            flag = CAP_MARK if stat in bound.columns and sched in bound.index and bound.loc[sched, stat] >= 0.5 else ""
+            cells += [_cell(row, stat) + flag, f"{study[i]:.1f}" if study else "-"]
         fr = row.get("failure_rate", float("nan"))
         n = row.get("seeds", float("nan"))
         lines.append(f"| {label(sched)} | {int(n) if np.isfinite(n) else 0} | " + " | ".join(cells) +
@@ -62,6 +68,11 @@ def table1_markdown(table: pd.DataFrame) -> str:
     if table.attrs.get("interval"):
         notes.append(f"Intervals: {table.attrs['interval']}; \"n/a\" where there is no value, "
                      "[nan, nan] where one seed gives no interval.")
+    if len(bound) and (bound >= 0.5).to_numpy().any():
+        notes.append(f"{CAP_MARK.strip()}: in at least half of the (seed, scene) pairs, the schedule's or DRL 1's value "
+                     "in this column is set by the step cap (for Maximum, one of the targets failed more than half "
+                     "its trials; for the other columns, more than half of the targets did), so the cell measures "
+                     "failures at the cap, not path lengths (cap / cap = 100).")
     zero = table.attrs.get("zero_denominators") or []
     if zero:
         notes.append("DRL 1's value is 0, so these (seed, scene, column) cells are left out rather than divided by: "

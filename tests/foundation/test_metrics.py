@@ -225,3 +225,33 @@ def test_reference_rows_are_normalised_within_every_seed(tmp_path):
     t = table1(records, "drl1")
     assert t.loc["random", "mean"] == pytest.approx(200.0)
     assert t.loc["random", "seeds"] == 2
+
+
+def test_a_cell_set_by_the_cap_is_counted_and_marked():
+    """Scene a: il1 fails target 2 (both trials at the cap), DRL 1 reaches everything; scene b:
+    both reach everything. il1's Maximum is set by the cap in one scene of two (flagged at half),
+    its other columns in none (one failed target of three); DRL 1's row is never bound."""
+    from pipeline.nav.metrics import cap_bound_share
+    from pipeline.nav.report import table1_markdown
+
+    cap = 100
+    rows = []
+    for sched, fail in (("drl1", set()), ("il1", {("a", 2)})):
+        for scene in ("a", "b"):
+            for target in (1, 2, 3):
+                for start in (0, 1):
+                    bad = (scene, target) in fail
+                    rows.append(dict(schedule=sched, seed=0, scene=scene, target=target, start=start,
+                                     steps=cap if bad else 5 + target, success=not bad, shortest=3))
+    df = pd.DataFrame(rows)
+    share = cap_bound_share(df, "drl1")
+    assert share.loc["il1", "max"] == 0.5 and share.loc["il1", "mean"] == 0.0
+    assert (share.loc["drl1"] == 0.0).all()
+    assert (cap_bound_share(df, "drl1", failures="successes") == 0.0).to_numpy().all()
+    md = table1_markdown(table1(df, "drl1", order=["drl1", "il1"]))
+    il1 = next(line for line in md.splitlines() if line.startswith("| IL 1 |"))
+    assert il1.count("‡") == 1 and "set by the step cap" in md
+    # with il1 failing target 2 in scene b as well, its minimum stays policy-set, its mean does not yet
+    df.loc[(df.schedule == "il1") & (df.scene == "b") & (df.target == 2), ["steps", "success"]] = [cap, False]
+    share = cap_bound_share(df, "drl1")
+    assert share.loc["il1", "max"] == 1.0 and share.loc["il1", "min"] == 0.0 and share.loc["il1", "mean"] == 0.0
