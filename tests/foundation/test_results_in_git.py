@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 
 from pipeline.config import ROOT
 
@@ -44,6 +45,18 @@ def test_every_uncached_output_is_tracked_by_git():
     assert not missing, (f"{len(missing)} outputs declared `cache: false` in dvc.yaml are not in git, e.g. "
                          f"{missing[:5]}; rerun the default pipeline and commit them with dvc.lock")
     assert "dvc.lock" in files
+
+
+def test_every_lock_entry_is_a_stage_of_dvc_yaml():
+    """DVC leaves the entry of a renamed or removed stage in dvc.lock; each one is a record of
+    nothing that every later `dvc repro` rewrites (the lock is rewritten after every stage)."""
+    from dvc.repo import Repo
+
+    with Repo(str(ROOT)) as repo:
+        names = {s.addressing for s in repo.index.stages}
+    lock = yaml.safe_load((ROOT / "dvc.lock").read_text())["stages"]
+    stale = sorted(set(lock) - names)
+    assert not stale, f"dvc.lock holds {len(stale)} entries for stages dvc.yaml no longer has, e.g. {stale[:5]}"
 
 
 def test_no_cached_output_is_tracked_by_git():
