@@ -148,6 +148,7 @@ stages:
         - pipeline/scenes/contract.py
         - pipeline/scenes/graph.py
         - pipeline/scenes/look.py
+        - pipeline/scenes/lookalikes.py
         - pipeline/scenes/sources/miniworld.py
         - data/params_checked
         - data/scenes/${item}.h5

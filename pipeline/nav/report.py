@@ -471,7 +471,8 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
         if has_traces:
             lines += ["![trajectories](trajectories.png)", ""]
     lines += ["## Scenes", ""]
-    lines += [f"- {n}: [map](scenes/{n}/{n}_map.png), [views](scenes/{n}/{n}_views.png)" for n in facts.scene]
+    lines += [f"- {n}: [map](scenes/{n}/{n}_map.png), [views](scenes/{n}/{n}_views.png), "
+              f"[most alike views](scenes/{n}/{n}_lookalikes.png)" for n in facts.scene]
     lines += ["", f"_Report built in {report_s:.1f} s._", ""]
     return "\n".join(lines)
 

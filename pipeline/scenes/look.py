@@ -7,7 +7,10 @@ between two neighbouring cells that no forward move joins, i.e. a wall or obstac
 a MiniWorld layout is known -- passed in, or stored in ``scene.attrs['layout_json']`` by
 :mod:`pipeline.scenes.sources.miniworld` -- room walls, doorways, furniture footprints and
 pictures are drawn too. The strip shows ``num_views`` first-person views spread over the scene,
-each labelled with its state id and (x, y, heading); the same ids are marked on the map.
+each labelled with its state id and (x, y, heading); the same ids are marked on the map. The
+look-alike sheet shows the scene's most alike pairs of states (feature cosine), the two views side
+by side with their cosine and how many moves apart they are: the pictures an image-goal policy is
+most likely to take for one another.
 """
 
 from __future__ import annotations
@@ -154,9 +157,10 @@ def render_map(scene: Scene, layout=None, *, views: np.ndarray | None = None, ax
 
 def render_scene_look(scene: Scene, layout_or_none, out_dir: str | os.PathLike, *, num_views: int = 8,
                       dpi: int = 110) -> dict[str, Path]:
-    """Write ``<out_dir>/<scene>_map.png`` and ``<out_dir>/<scene>_views.png`` atomically.
+    """Write ``<out_dir>/<scene>_map.png``, ``<out_dir>/<scene>_views.png`` and
+    ``<out_dir>/<scene>_lookalikes.png`` atomically.
 
-    Returns ``{"map": path, "views": path}``.
+    Returns ``{"map": path, "views": path, "lookalikes": path}``.
     """
     out_dir = Path(out_dir)
     views = pick_views(scene, num_views)
@@ -187,4 +191,48 @@ def render_scene_look(scene: Scene, layout_or_none, out_dir: str | os.PathLike, 
     with atomic_path(paths["views"]) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
     plt.close(fig)
+    paths["lookalikes"] = out_dir / f"{scene.name}_lookalikes.png"
+    render_lookalike_pairs(scene, paths["lookalikes"], dpi=dpi)
     return paths
+
+
+def most_alike_pairs(scene: Scene, k: int) -> list[tuple[int, int, float, int]]:
+    """The ``k`` unordered pairs of states whose features are most alike: ``(i, j, cosine, moves)``
+    with ``moves`` the fewer of the shortest paths i -> j and j -> i (-1: neither way)."""
+    from pipeline.scenes.graph import distances_to
+    from pipeline.scenes.lookalikes import lookalikes
+
+    if scene.num_states < 2:
+        return []
+    la = lookalikes(scene.features())  # every state's best partner: the top pairs are among them
+    pairs = {(min(i, int(j)), max(i, int(j))): float(c) for i, (j, c) in enumerate(zip(la.twin, la.cosine))}
+    top = sorted(pairs.items(), key=lambda kv: (-kv[1], kv[0]))[:k]
+    out = []
+    for (i, j), c in top:
+        d = distances_to(scene.graph, [i, j])  # [0, s]: s -> i; [1, s]: s -> j
+        both = [int(x) for x in (d[1, i], d[0, j]) if x >= 0]
+        out.append((i, j, c, min(both) if both else -1))
+    return out
+
+
+def render_lookalike_pairs(scene: Scene, path: str | os.PathLike, *, k: int = 6, dpi: int = 110) -> Path:
+    """Write the look-alike sheet: the ``k`` most alike pairs (:func:`most_alike_pairs`), one row
+    each, the two views side by side."""
+    pairs = most_alike_pairs(scene, k)
+    fig, axes = plt.subplots(max(len(pairs), 1), 2, figsize=(5.6, 2.8 * max(len(pairs), 1)), squeeze=False)
+    for a in axes.flat:
+        a.axis("off")
+    for row, (i, j, c, moves) in zip(axes, pairs):
+        for a, s in zip(row, (i, j)):
+            obs = scene.observation[s]
+            if obs.shape[0] > 1:
+                a.imshow(obs)
+            a.set_title(f"state {s}", fontsize=8)
+        row[0].text(1.02, -0.08, f"cosine {c:.3f}, {moves if moves >= 0 else 'no'} moves apart",
+                    transform=row[0].transAxes, ha="center", va="top", fontsize=8)
+    fig.suptitle(f"{scene.name}: the {len(pairs)} most alike pairs of views (feature cosine)", fontsize=10)
+    fig.tight_layout()
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
+    plt.close(fig)
+    return Path(path)

@@ -1,4 +1,5 @@
-"""Stage `scene_look@<name>`: reports/scenes/<name>/, a top-down map and a strip of views.
+"""Stage `scene_look@<name>`: reports/scenes/<name>/, a top-down map, a strip of views and the
+scene's most alike pairs of views.
 
     python -m pipeline.stages.scene_look --scene bathroom_02
 """

@@ -44,7 +44,7 @@ def test_look_from_a_layoutless_dump(tmp_path):
     write_scene(tmp_path / "corridor.h5", scene)
     back = read_scene(tmp_path / "corridor.h5")
     paths = render_scene_look(back, None, tmp_path / "look", num_views=4)
-    assert _is_png(paths["map"]) and _is_png(paths["views"])
+    assert _is_png(paths["map"]) and _is_png(paths["views"]) and _is_png(paths["lookalikes"])
     assert paths["map"].name == "corridor_map.png"
     assert not [p for p in (tmp_path / "look").iterdir() if p.name.endswith(".tmp")]
 
@@ -82,3 +82,25 @@ def test_map_arrows_point_where_forward_moves_go_in_either_heading_convention():
     # the two conventions differ: the grid's state facing 90 degrees looks along +x
     assert np.allclose(heading_vectors(grid_loc, grid_rot, grid_g)[1], [1.0, 0.0], atol=1e-9)
     assert np.allclose(heading_vectors(tiny.location, tiny.rotation, tiny.graph)[1], [0.0, 1.0], atol=1e-9)
+
+
+def test_the_most_alike_pairs_are_found_with_their_distance(tmp_path):
+    """Two states given one direction of features (state 0 and state 4: a twin, 1 forward move
+    apart) come first, at cosine 1, with their distance; the sheet is written."""
+    import dataclasses
+
+    import pytest
+
+    from pipeline.scenes.graph import distances_to
+    from pipeline.scenes.look import most_alike_pairs, render_lookalike_pairs
+
+    scene = _corridor_scene()
+    f = scene.resnet_feature.copy()
+    f[4] = 2.0 * f[0]
+    scene = dataclasses.replace(scene, resnet_feature=f)
+    d = distances_to(scene.graph, [0, 4])  # [0, s]: s -> 0; [1, s]: s -> 4
+    (i, j, c, moves), *rest = most_alike_pairs(scene, 3)
+    assert (i, j) == (0, 4) and c == pytest.approx(1.0)
+    assert moves == min(int(d[1, 0]), int(d[0, 4])) == 1
+    assert len(rest) == 2 and all(r[2] < c for r in rest)
+    assert _is_png(render_lookalike_pairs(scene, tmp_path / "pairs.png"))
