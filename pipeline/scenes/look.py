@@ -8,9 +8,9 @@ a MiniWorld layout is known -- passed in, or stored in ``scene.attrs['layout_jso
 :mod:`pipeline.scenes.sources.miniworld` -- room walls, doorways, furniture footprints and
 pictures are drawn too. The strip shows ``num_views`` first-person views spread over the scene,
 each labelled with its state id and (x, y, heading); the same ids are marked on the map. The
-look-alike sheet shows the scene's most alike pairs of states (feature cosine), the two views side
-by side with their cosine and how many moves apart they are: the pictures an image-goal policy is
-most likely to take for one another.
+look-alike sheet shows the scene's most alike pairs of states (feature cosine), and the most alike
+of those far apart, the two views side by side with their cosine and how many moves apart they
+are: the pictures an image-goal policy is likeliest to take for one another.
 """
 
 from __future__ import annotations
@@ -196,41 +196,59 @@ def render_scene_look(scene: Scene, layout_or_none, out_dir: str | os.PathLike, 
     return paths
 
 
-def most_alike_pairs(scene: Scene, k: int) -> list[tuple[int, int, float, int]]:
-    """The ``k`` unordered pairs of states whose features are most alike: ``(i, j, cosine, moves)``
-    with ``moves`` the fewer of the shortest paths i -> j and j -> i (-1: neither way)."""
+def most_alike_pairs(scene: Scene, k: int, min_moves: int = 0) -> list[tuple[int, int, float, int]]:
+    """The ``k`` unordered pairs of states whose features are most alike, of those at least
+    ``min_moves`` apart: ``(i, j, cosine, moves)`` with ``moves`` the fewer of the shortest paths
+    i -> j and j -> i (-1: neither way, which counts as far apart)."""
     from pipeline.scenes.graph import distances_to
-    from pipeline.scenes.lookalikes import lookalikes
+    from pipeline.scenes.lookalikes import cosines
 
-    if scene.num_states < 2:
+    n = scene.num_states
+    if n < 2:
         return []
-    la = lookalikes(scene.features())  # every state's best partner: the top pairs are among them
-    pairs = {(min(i, int(j)), max(i, int(j))): float(c) for i, (j, c) in enumerate(zip(la.twin, la.cosine))}
-    top = sorted(pairs.items(), key=lambda kv: (-kv[1], kv[0]))[:k]
+    d = scene.distance if scene.distance is not None else distances_to(scene.graph, np.arange(n)).T
+    d = np.asarray(d, dtype=np.int64)  # [i, j]: steps from i to j
+    big = np.iinfo(np.int64).max
+    moves = np.minimum(np.where(d < 0, big, d), np.where(d.T < 0, big, d.T))
+    cos = cosines(scene.features())
+    cos[np.tril_indices(n)] = -np.inf  # each unordered pair once
+    cos[moves < min_moves] = -np.inf
+    flat = np.argsort(-cos, axis=None, kind="stable")[:k]
     out = []
-    for (i, j), c in top:
-        d = distances_to(scene.graph, [i, j])  # [0, s]: s -> i; [1, s]: s -> j
-        both = [int(x) for x in (d[1, i], d[0, j]) if x >= 0]
-        out.append((i, j, c, min(both) if both else -1))
+    for f in flat:
+        i, j = divmod(int(f), n)
+        if not np.isfinite(cos[i, j]):
+            break
+        out.append((i, j, float(cos[i, j]), int(moves[i, j]) if moves[i, j] != big else -1))
     return out
 
 
-def render_lookalike_pairs(scene: Scene, path: str | os.PathLike, *, k: int = 6, dpi: int = 110) -> Path:
-    """Write the look-alike sheet: the ``k`` most alike pairs (:func:`most_alike_pairs`), one row
-    each, the two views side by side."""
-    pairs = most_alike_pairs(scene, k)
-    fig, axes = plt.subplots(max(len(pairs), 1), 2, figsize=(5.6, 2.8 * max(len(pairs), 1)), squeeze=False)
+FAR_MOVES = 8  # pairs at least this many moves apart: where a policy that takes one for the other walks off
+
+
+def render_lookalike_pairs(scene: Scene, path: str | os.PathLike, *, k: int = 4, dpi: int = 110) -> Path:
+    """Write the look-alike sheet: left, the ``k`` most alike pairs of views (:func:`most_alike_pairs`);
+    right, the ``k`` most alike pairs at least :data:`FAR_MOVES` moves apart. One pair per row,
+    the two views side by side."""
+    groups = [("most alike", most_alike_pairs(scene, k)),
+              (f"most alike, {FAR_MOVES}+ moves apart", most_alike_pairs(scene, k, FAR_MOVES))]
+    rows = max(1, max(len(p) for _, p in groups))
+    fig, axes = plt.subplots(rows, 4, figsize=(11, 2.8 * rows), squeeze=False)
     for a in axes.flat:
         a.axis("off")
-    for row, (i, j, c, moves) in zip(axes, pairs):
-        for a, s in zip(row, (i, j)):
-            obs = scene.observation[s]
-            if obs.shape[0] > 1:
-                a.imshow(obs)
-            a.set_title(f"state {s}", fontsize=8)
-        row[0].text(1.02, -0.08, f"cosine {c:.3f}, {moves if moves >= 0 else 'no'} moves apart",
-                    transform=row[0].transAxes, ha="center", va="top", fontsize=8)
-    fig.suptitle(f"{scene.name}: the {len(pairs)} most alike pairs of views (feature cosine)", fontsize=10)
+    for g, (title, pairs) in enumerate(groups):
+        axes[0, 2 * g].text(1.02, 1.25, title, transform=axes[0, 2 * g].transAxes, ha="center", fontsize=9)
+        for r, (i, j, c, moves) in enumerate(pairs):
+            for a, s in zip(axes[r, 2 * g:2 * g + 2], (i, j)):
+                obs = scene.observation[s]
+                if obs.shape[0] > 1:
+                    a.imshow(obs)
+                a.set_title(f"state {s}", fontsize=8)
+            apart = f"{moves} moves apart" if moves >= 0 else "not connected"
+            axes[r, 2 * g].text(1.02, -0.08, f"cosine {c:.3f}, {apart}", transform=axes[r, 2 * g].transAxes,
+                                ha="center", va="top", fontsize=8)
+    fig.suptitle(f"{scene.name}: the views an image-goal policy is likeliest to take for one another "
+                 "(feature cosine)", fontsize=10)
     fig.tight_layout()
     with atomic_path(Path(path)) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)

@@ -59,12 +59,19 @@ def _unit_rows(features: np.ndarray) -> np.ndarray:
     return np.divide(f, norm, out=np.zeros_like(f), where=norm > 0)
 
 
-def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
-    """The look-alikes of ``features`` (N, D), one row per state (a zero row is like nothing)."""
+def cosines(features: np.ndarray) -> np.ndarray:
+    """(N, N) cosine of every pair of states' features, -inf on the diagonal (a state is not its
+    own look-alike; a zero row is like nothing)."""
     unit = _unit_rows(features)
     cos = unit @ unit.T
     np.fill_diagonal(cos, -np.inf)
-    n = unit.shape[0]
+    return cos
+
+
+def lookalikes(features: np.ndarray, threshold: float = 0.999) -> Lookalikes:
+    """The look-alikes of ``features`` (N, D), one row per state (a zero row is like nothing)."""
+    cos = cosines(features)
+    n = cos.shape[0]
     if n < 2:
         return Lookalikes(np.full(n, -1), np.full(n, np.nan), threshold)
     twin = cos.argmax(axis=1)

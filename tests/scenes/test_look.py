@@ -103,4 +103,7 @@ def test_the_most_alike_pairs_are_found_with_their_distance(tmp_path):
     assert (i, j) == (0, 4) and c == pytest.approx(1.0)
     assert moves == min(int(d[1, 0]), int(d[0, 4])) == 1
     assert len(rest) == 2 and all(r[2] < c for r in rest)
+    far = most_alike_pairs(scene, 50, min_moves=3)
+    assert far and all(m >= 3 or m == -1 for *_, m in far) and (0, 4) not in [(a, b) for a, b, *_ in far]
+    assert [p[2] for p in far] == sorted((p[2] for p in far), reverse=True)
     assert _is_png(render_lookalike_pairs(scene, tmp_path / "pairs.png"))
