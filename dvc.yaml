@@ -480,6 +480,8 @@ stages:
           cache: false
       - reports/lookalikes.png:
           cache: false
+      - reports/hard_targets.png:
+          cache: false
       - reports/trajectories.png:
           cache: false
 

@@ -172,6 +172,33 @@ def plot_lookalikes(data: pd.DataFrame, order: Sequence[str], path, reference: s
     plt.close(fig)
 
 
+def plot_hard_targets(hard: pd.DataFrame, scene_dir: Path, path, k: int = 6) -> None:
+    """The ``k`` hardest unseen targets (rows of :func:`pipeline.nav.report.hard_targets`): each
+    target's view above its look-alike's, so a reader sees what the network took it for."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = hard.head(k)
+    fig, axes = plt.subplots(2, max(1, len(rows)), figsize=(2.3 * max(1, len(rows)), 5.6), squeeze=False)
+    for a in axes.flat:
+        a.axis("off")
+    for col, r in enumerate(rows.itertuples(index=False)):
+        with h5py.File(scene_dir / f"{r.scene}.h5", "r") as fh:
+            pair = sorted({int(r.target), int(r.lookalike)})
+            views = dict(zip(pair, fh["observation"][pair]))  # h5py reads the two views only
+        axes[0, col].imshow(views[int(r.target)])
+        axes[0, col].set_title(f"{r.scene}\ntarget {r.target}: {r.success_rate:.0%} reached", fontsize=7)
+        axes[1, col].imshow(views[int(r.lookalike)])
+        axes[1, col].set_title(f"look-alike {r.lookalike}\ncos {r.lookalike_cosine:.3f}, {r.lookalike_distance} steps off",
+                               fontsize=7)
+    fig.suptitle("The hardest unseen targets (top) and the training target most like each (bottom)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def plot_curves_vs_time(data: pd.DataFrame, order: Sequence[str], cap: int, path) -> None:
     """The study's question "does IL need less training time?" as a picture: mean episode length /
     shortest path on training and unseen targets against training seconds, mean over seeds, one

@@ -191,25 +191,33 @@ def lookalike_markdown(data: pd.DataFrame, order: Sequence[str]) -> str:
 TWIN_COSINE = 0.99  # a look-alike this close is one picture to the network (the scenes' twin check)
 
 
-def hard_targets_markdown(data: pd.DataFrame, trained: Sequence[str], reference: str = "random",
-                          below: float = 0.9) -> str:
+def hard_targets(data: pd.DataFrame, trained: Sequence[str], reference: str = "random",
+                 below: float = 0.9) -> pd.DataFrame:
     """The unseen targets on which the trained schedules, on average, reach the target in fewer
-    than ``below`` of their trials: the target, its look-alike (state, cosine, steps from it), the
-    trained schedules' mean success and where their failed trials ended, and the ``reference``
-    policy's success on the same trials; sorted from the hardest."""
+    than ``below`` of their trials, hardest first: ``seed, scene, target, success_rate`` (mean
+    over ``trained``), ``ended`` (median over them of where failed trials ended, when known),
+    ``shortest``, the look-alike columns, and ``reference`` (that policy's success rate)."""
     keys = ["seed", "scene", "target"]
     t = data[data.schedule.isin(trained)]
-    if not len(t):
-        return ""
     agg = {"success_rate": ("success_rate", "mean")}
     if "failed_final_distance" in t.columns:
         agg["ended"] = ("failed_final_distance", "median")
     per = t.groupby(keys).agg(**agg).reset_index()
     cols = [c for c in ("shortest", "lookalike", "lookalike_cosine", "lookalike_distance") if c in data.columns]
-    first = data.groupby(keys)[cols].first().reset_index()
-    per = per.merge(first, on=keys, how="left")
-    ref = data[data.schedule == reference].set_index(keys)["success_rate"]
-    hard = per[per.success_rate < below].sort_values(["success_rate", "scene", "target"])
+    per = per.merge(data.groupby(keys)[cols].first().reset_index(), on=keys, how="left")
+    ref = data[data.schedule == reference].set_index(keys)["success_rate"].rename("reference")
+    per = per.merge(ref.reset_index(), on=keys, how="left")
+    return per[per.success_rate < below].sort_values(["success_rate", "scene", "target"]).reset_index(drop=True)
+
+
+def hard_targets_markdown(data: pd.DataFrame, trained: Sequence[str], reference: str = "random",
+                          below: float = 0.9) -> str:
+    """:func:`hard_targets` as a table: the target, its look-alike (state, cosine, steps from it),
+    the trained schedules' mean success and where their failed trials ended, and the
+    ``reference`` policy's success on the same trials."""
+    if not len(data[data.schedule.isin(trained)]):
+        return ""
+    hard = hard_targets(data, trained, reference, below)
     if not len(hard):
         return f"No unseen target is reached in fewer than {below:.0%} of the trained schedules' trials.\n"
     lines = [f"The unseen targets the trained schedules reach in fewer than {below:.0%} of their trials (mean over "
@@ -218,11 +226,10 @@ def hard_targets_markdown(data: pd.DataFrame, trained: Sequence[str], reference:
              "| failed trials ended (steps from the target, median) | " + label(reference) + ": success |",
              "|---|---|---|---|---|---|---|---|"]
     for r in hard.itertuples(index=False):
-        k = (r.seed, r.scene, r.target)
         ended = getattr(r, "ended", float("nan"))
         lines.append(f"| {r.seed} | {r.scene} | {r.target} | {r.shortest:.1f} | {r.lookalike}, {r.lookalike_cosine:.3f}, "
                      f"{r.lookalike_distance} | {r.success_rate:.1%} | {'-' if not np.isfinite(ended) else f'{ended:.0f}'} | "
-                     f"{f'{ref[k]:.1%}' if k in ref.index else '-'} |")
+                     f"{'-' if not np.isfinite(r.reference) else f'{r.reference:.1%}'} |")
     return "\n".join(lines) + "\n"
 
 

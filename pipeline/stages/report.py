@@ -5,7 +5,7 @@
                models/nav/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps,
                distances, features), data/splits/seed*/*.json (targets, for novelty and look-alikes)
         writes reports/table1.{csv,md}, reports/table1_other_reading.csv, reports/figure4.{csv,png},
-               reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png}, reports/lookalikes.png,
+               reports/absolute.md, reports/learning_curves.{csv,png}, reports/novelty.{csv,png}, reports/lookalikes.png, reports/hard_targets.png,
                reports/generalisation.{csv,md,png}, reports/trajectories.png,
                reports/metrics.json, reports/index.md
 """
@@ -27,8 +27,8 @@ from pipeline.common.layout import EVALUATIONS, GENERALISATION, MODELS, NAV_REPO
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav import report as rp
 from pipeline.nav.evaluation import REFERENCE_POLICIES
-from pipeline.nav.figures import (plot_curves_vs_time, plot_figure4, plot_generalisation, plot_lookalikes, plot_novelty,
-                                  plot_trajectories)
+from pipeline.nav.figures import (plot_curves_vs_time, plot_figure4, plot_generalisation, plot_hard_targets,
+                                  plot_lookalikes, plot_novelty, plot_trajectories)
 from pipeline.nav.metrics import AGGREGATIONS, BASELINE, INTERVAL_SHORT, INTERVALS, geometric_table1, table1
 from pipeline.nav.records import (
     novelty_table,
@@ -114,6 +114,10 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         nov_md = rp.novelty_markdown(nov, schedules)
         plot_lookalikes(nov, schedules, tmp / "lookalikes.png")
         alike_md = rp.lookalike_markdown(nov, list(schedules) + ["random"]) + "\n" + rp.hard_targets_markdown(nov, schedules)
+        hard = rp.hard_targets(nov, schedules)
+        if len(hard):
+            plot_hard_targets(hard, root / SCENES, tmp / "hard_targets.png")
+            alike_md += "\n![the hardest unseen targets and their look-alikes](hard_targets.png)\n"
         abs_md = rp.absolute_markdown(records, order)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
         curves.to_csv(tmp / "learning_curves.csv", index=False, float_format="%.4f")
