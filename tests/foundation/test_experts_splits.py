@@ -150,3 +150,25 @@ def test_the_splits_stage_keeps_look_alikes_out_of_the_evaluation_targets(scene,
     has_twin = lookalikes(twins.features(), 0.999).has_twin
     assert not has_twin[s.eval_targets].any() and has_twin[plain.eval_targets[:3]].all()
     assert set(np.flatnonzero(has_twin)) <= set(s.train_targets)
+
+
+def test_the_experts_stage_holds_every_pair_and_refuses_a_scene_above_its_limit(scene, tmp_path):
+    """One table serves every seed's split, so the stage reads no split: every state is a target.
+    A scene above experts.all_pairs_max_states is refused in one line naming the key, before
+    anything is written; its report has no wall time, so a rebuild keeps its bytes."""
+    import json
+
+    from pipeline.common.errors import ConfigError
+    from pipeline.scenes.contract import write_scene
+    from pipeline.stages import experts as stage
+
+    write_scene(tmp_path / "g.h5", scene)
+    with pytest.raises(ConfigError, match=rf"experts.all_pairs_max_states: 10; .*g.h5 has {scene.num_states} states"):
+        stage.run(tmp_path / "g.h5", 10, tmp_path / "e.h5", tmp_path / "e.json")
+    assert not (tmp_path / "e.h5").exists() and not (tmp_path / "e.json").exists()
+    s = stage.run(tmp_path / "g.h5", 4000, tmp_path / "e.h5", tmp_path / "e.json")
+    assert s["num_targets"] == scene.num_states and s["mode"] == "all_pairs"
+    first, table = (tmp_path / "e.json").read_bytes(), (tmp_path / "e.h5").read_bytes()
+    stage.run(tmp_path / "g.h5", 4000, tmp_path / "e.h5", tmp_path / "e.json")
+    assert (tmp_path / "e.json").read_bytes() == first and "seconds" not in json.loads(first)
+    assert (tmp_path / "e.h5").read_bytes() == table
