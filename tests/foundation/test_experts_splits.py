@@ -172,3 +172,19 @@ def test_the_experts_stage_holds_every_pair_and_refuses_a_scene_above_its_limit(
     stage.run(tmp_path / "g.h5", 4000, tmp_path / "e.h5", tmp_path / "e.json")
     assert (tmp_path / "e.json").read_bytes() == first and "seconds" not in json.loads(first)
     assert (tmp_path / "e.h5").read_bytes() == table
+
+
+def test_split_k_is_drawn_with_the_seed_plus_k_so_split_0_is_the_single_seed_split(scene, tmp_path):
+    """Paired splits: seed k's split is the split a single-seed run with ``splits.seed + k`` draws;
+    split 0 is therefore the one every earlier run used, and split 1 holds other unseen targets."""
+    from pipeline.scenes.contract import write_scene
+    from pipeline.stages import splits as stage
+
+    cfg = {"seed": 3, "num_eval_targets": 5, "num_starts": 10, "num_train_targets": None, "exclude_lookalikes": None}
+    write_scene(tmp_path / "g.h5", scene)
+    zero = stage.run(tmp_path / "g.h5", cfg, tmp_path / "s0.json", seed=0)
+    one = stage.run(tmp_path / "g.h5", cfg, tmp_path / "s1.json", seed=1)
+    assert one.to_dict() == stage.run(tmp_path / "g.h5", {**cfg, "seed": 4}, tmp_path / "x.json").to_dict()
+    assert zero.to_dict() == stage.run(tmp_path / "g.h5", cfg, tmp_path / "y.json").to_dict()
+    assert set(one.eval_targets) != set(zero.eval_targets)
+    assert not set(one.eval_targets) & set(one.train_targets)
