@@ -218,15 +218,15 @@ def cap_bound_share(df: pd.DataFrame, baseline: str = BASELINE, failures: str = 
     Such a ratio compares two caps (cap / cap = 100), not two policies. All zero under
     ``failures="successes"``, which leaves failed trials out."""
     pt = per_target(df, failures)
-    scheds, seeds, scenes = (sorted(pt[c].unique()) for c in ("schedule", "seed", "scene"))
-    out = pd.DataFrame(0.0, index=pd.Index(scheds, name="schedule"), columns=list(STATS))
+    scheds = sorted(pt["schedule"].unique())
     if failures != "cap" or baseline not in scheds:
-        return out
+        return pd.DataFrame(0.0, index=pd.Index(scheds, name="schedule"), columns=list(STATS))
     share = pt.groupby(["schedule", "seed", "scene"])["pair_failed"].agg(["any", "mean"])
     bound = pd.DataFrame({stat: share["any"] if stat == "max" else share["mean"] > 0.5 for stat in STATS})
-    base = bound.xs(baseline, level="schedule")
-    either = bound | base.reindex(bound.index.droplevel("schedule")).set_axis(bound.index).fillna(False).astype(bool)
-    return either.groupby(level="schedule").mean().reindex(scheds).fillna(0.0)
+    base = bound.xs(baseline, level="schedule")  # [seed, scene] -> the baseline's flags, beside every row
+    pairs = bound.index.droplevel("schedule")
+    either = bound.to_numpy() | base.reindex(pairs, fill_value=False).to_numpy(dtype=bool)
+    return pd.DataFrame(either, index=bound.index, columns=bound.columns).groupby(level="schedule").mean()
 
 
 def table1(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t", n_boot: int = 1000, seed: int = 0,

@@ -129,10 +129,11 @@ def novelty_table(root: Path, names: Sequence[str], seeds: Sequence[int]) -> pd.
         if scene.distance is None:
             raise ConfigError(f"{path}: stores no shortest_path_distance; the report needs it for the novelty "
                               "of each unseen target")
+        features = scene.features()
         for seed in seeds:
             split = Split.from_dict(json.loads(split_file(name, seed, root).read_text()))
             near = rp.novelty(scene.distance, split.train_targets, split.eval_targets)
-            alike = rp.lookalike_of(scene.features(), scene.distance, split.train_targets, split.eval_targets)
+            alike = rp.lookalike_of(features, scene.distance, split.train_targets, split.eval_targets)
             rows += [{"seed": int(seed), "scene": name, "target": t, "novelty": near[t], "lookalike": alike[t][0],
                       "lookalike_cosine": alike[t][1], "lookalike_distance": alike[t][2]}
                      for t in split.eval_targets]

@@ -210,14 +210,11 @@ def hard_targets(data: pd.DataFrame, trained: Sequence[str], reference: str = "r
     return per[per.success_rate < below].sort_values(["success_rate", "scene", "target"]).reset_index(drop=True)
 
 
-def hard_targets_markdown(data: pd.DataFrame, trained: Sequence[str], reference: str = "random",
-                          below: float = 0.9) -> str:
-    """:func:`hard_targets` as a table: the target, its look-alike (state, cosine, steps from it),
-    the trained schedules' mean success and where their failed trials ended, and the
-    ``reference`` policy's success on the same trials."""
-    if not len(data[data.schedule.isin(trained)]):
-        return ""
-    hard = hard_targets(data, trained, reference, below)
+def hard_targets_markdown(hard: pd.DataFrame, reference: str = "random", below: float = 0.9) -> str:
+    """The rows of :func:`hard_targets` (called with the same ``reference`` and ``below``) as a
+    table: the target, its look-alike (state, cosine, steps from it), the trained schedules' mean
+    success and where their failed trials ended, and the ``reference`` policy's success on the
+    same trials."""
     if not len(hard):
         return f"No unseen target is reached in fewer than {below:.0%} of the trained schedules' trials.\n"
     lines = [f"The unseen targets the trained schedules reach in fewer than {below:.0%} of their trials (mean over "

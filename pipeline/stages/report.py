@@ -113,8 +113,8 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         plot_novelty(nov, schedules, tmp / "novelty.png")
         nov_md = rp.novelty_markdown(nov, schedules)
         plot_lookalikes(nov, schedules, tmp / "lookalikes.png")
-        alike_md = rp.lookalike_markdown(nov, list(schedules) + ["random"]) + "\n" + rp.hard_targets_markdown(nov, schedules)
         hard = rp.hard_targets(nov, schedules)
+        alike_md = rp.lookalike_markdown(nov, list(schedules) + ["random"]) + "\n" + rp.hard_targets_markdown(hard)
         if len(hard):
             plot_hard_targets(hard, root / SCENES, tmp / "hard_targets.png")
             alike_md += "\n![the hardest unseen targets and their look-alikes](hard_targets.png)\n"

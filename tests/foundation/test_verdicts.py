@@ -109,9 +109,9 @@ def test_failed_trials_end_where_the_records_say_and_the_bands_count_targets():
 
 
 def test_hard_targets_lists_only_what_the_trained_schedules_miss():
-    from pipeline.nav.report import hard_targets_markdown
+    from pipeline.nav.report import hard_targets, hard_targets_markdown
 
-    md = hard_targets_markdown(_lookalike_data(), ["il1"])
+    md = hard_targets_markdown(hard_targets(_lookalike_data(), ["il1"]))
     rows = [line for line in md.splitlines() if line.startswith("| 0 |")]
     assert rows == ["| 0 | a | 3 | 3.0 | 8, 0.993, 9 | 25.0% | 9 | 100.0% |"]
-    assert "No unseen target" in hard_targets_markdown(_lookalike_data(), ["il1"], below=0.2)
+    assert "No unseen target" in hard_targets_markdown(hard_targets(_lookalike_data(), ["il1"], below=0.2), below=0.2)
