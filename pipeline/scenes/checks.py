@@ -25,6 +25,9 @@ def validate(params: dict[str, Any]) -> None:
         from pipeline.scenes.sources.miniworld import SCENE_SPECS
 
         check_choice(names, tuple(sorted(SCENE_SPECS)), "scenes.names")
+        from pipeline.scenes.sources.registry import miniworld_panel_style
+
+        miniworld_panel_style(scenes.get("miniworld") or {})
     elif source == "grid":
         check_choice(names, tuple(sorted((scenes.get("grid") or {}).get("specs") or {})), "scenes.names")
     elif source == "thor":

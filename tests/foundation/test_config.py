@@ -102,6 +102,7 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     ("encoder.name=vit", "encoder.name: 'vit'; valid: efficientnet_lite0, random_cnn, resnet50"),
     ("scenes.names=[kitchen_02]", "scenes.names: 'kitchen_02' in ['kitchen_02']; valid: bathroom_02,"),
     ("scenes.names=[bathroom_02,bathroom_02]", "scenes.names: 'bathroom_02' is listed twice"),
+    ("scenes.miniworld.wall_panels=plaid", "scenes.miniworld.wall_panels: found 'plaid'; valid: none, stripes, glyphs"),
     ("train.schedule_names=[drl1,drl3]", "train.schedule_names: 'drl3' in ['drl1', 'drl3']; valid: dagger1,"),
     ("train.schedule_names=[il1]", "train.schedule_names: ['il1']; must include 'drl1'"),
     # the prefixes the train stages continue from: schedules that begin a trained one

@@ -118,6 +118,41 @@ def test_wall_panels_remove_a_default_scenes_pixel_twins_and_keep_its_states():
     assert panelled.attrs["wall_panels"] == len(panelled.layout.wall_segments)
     again = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, wall_panels=True, name="bathroom_02")
     assert np.array_equal(again.observation, panelled.observation)
+    # glyphs: other pictures on the same walls, no twin either, the style recorded
+    glyphs = ms.enumerate_scene(spec, seed=seed, image_size=SIZE, wall_panels="glyphs", name="bathroom_02")
+    assert not pixel_twins(glyphs.observation).any()
+    assert glyphs.attrs["layout_json"] == plain.attrs["layout_json"] and np.array_equal(glyphs.graph, plain.graph)
+    assert glyphs.attrs["wall_panel_style"] == "glyphs" and "wall_panel_style" not in panelled.attrs
+    changed = np.abs(glyphs.observation.astype(int) - panelled.observation.astype(int)).reshape(len(glyphs.graph), -1)
+    assert (changed.max(axis=1) > 0).mean() > 0.9  # nearly every view shows some wall
+
+
+def test_panel_style_reads_booleans_and_refuses_other_values():
+    assert [ms.panel_style(v) for v in (True, False, None, "glyphs", "stripes", "none")] == [
+        "stripes", "none", "none", "glyphs", "stripes", "none"]
+    with pytest.raises(ValueError, match="found 'plaid'; valid: none, stripes, glyphs"):
+        ms.panel_style("plaid")
+    with pytest.raises(ValueError, match="found 1"):
+        ms.panel_style(1)
+
+
+def test_glyph_panels_vary_in_kind_from_tile_to_tile():
+    lay = ms.build_layout(ms.SCENE_SPECS["living_room_03"], np.random.default_rng(0))
+    panels = ms.panel_textures(lay.wall_segments, np.random.default_rng(0), "glyphs")
+    h = round((ms.PANEL_TOP - ms.PANEL_BOTTOM) * ms.PANEL_PX_PER_M)
+    for img, seg in zip(panels, lay.wall_segments):
+        assert img.dtype == np.uint8 and img.shape == (h, round(float(np.linalg.norm(seg[1] - seg[0]))
+                                                                * ms.PANEL_PX_PER_M), 3)
+    # a tile is not one colour per column (as a stripe is): its rows differ
+    width, step = ms.PANEL_PX_PER_M // 2, ms.PANEL_PX_PER_M // 8
+    windows = [img[:, x:x + width] for img in panels for x in range(0, img.shape[1] - width + 1, step)]
+    assert len(windows) > 200
+    assert len({w.tobytes() for w in windows}) == len(windows)
+    assert all(np.any(w[10:-10] != w[10:11], axis=(1, 2)).mean() > 0.3 for w in windows)
+    stripes = ms.panel_textures(lay.wall_segments, np.random.default_rng(0), "stripes")
+    assert all(not np.any(s[3:-3] != s[3:4]) for s in stripes)  # stripes: every row alike
+    with pytest.raises(ValueError, match="valid: stripes, glyphs"):
+        ms.panel_textures(lay.wall_segments, np.random.default_rng(0), "none")
 
 
 def test_panel_textures_never_repeat_a_view_wide_window():

@@ -538,19 +538,42 @@ PANEL_PX_PER_M = 128
 PANEL_STRIPE_M = (0.04, 0.3)  # stripe widths are drawn uniformly from this range
 
 
-def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator) -> list[np.ndarray]:
-    """One painted panel per wall segment: (H, W, 3) uint8, vertical stripes of random widths
-    and colours with a thin dark joint between them, as long as the segment.
+#: ``wall_panels`` values: ``none`` (MiniWorld's repeating wall textures), ``stripes`` (one
+#: non-repeating band of coloured stripes per wall) or ``glyphs`` (a row of tiles per wall, each
+#: with a pattern of its own and a shape on it). ``True``/``False`` read as stripes/none.
+PANEL_STYLES = ("none", "stripes", "glyphs")
+
+
+def panel_style(value: Any) -> str:
+    """``wall_panels`` as one of :data:`PANEL_STYLES` (booleans as stripes/none); ValueError otherwise."""
+    if value is None or value is False:
+        return "none"
+    if value is True:
+        return "stripes"
+    if isinstance(value, str) and value in PANEL_STYLES:
+        return value
+    raise ValueError(f"found {value!r}; valid: {', '.join(PANEL_STYLES)} (true = stripes, false = none)")
+
+
+def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator, style: str = "stripes") -> list[np.ndarray]:
+    """One painted panel per wall segment: (H, W, 3) uint8, as long as the segment.
 
     MiniWorld's wall textures repeat every metre, so an agent facing a wall from 0.25 m sees the
     same picture at every cell a period apart (measured: 8-14 % of each default scene's states had
-    a pixel-identical twin). A stripe sequence drawn afresh along every wall never repeats, so each
-    window of it is one place.
+    a pixel-identical twin). ``stripes``: vertical stripes of random widths and colours with a thin
+    dark joint between them, drawn afresh along every wall, so no window of it repeats; but to an
+    ImageNet encoder every close-up window is "stripes" (cosine 0.95-0.97 between views 8-19 moves
+    apart). ``glyphs``: :func:`glyph_row`, windows that differ in kind, not only in colour.
     """
+    if style not in ("stripes", "glyphs"):
+        raise ValueError(f"panel style: found {style!r}; valid: stripes, glyphs")
     h = int(round((PANEL_TOP - PANEL_BOTTOM) * PANEL_PX_PER_M))
     out = []
     for seg in np.asarray(wall_segments, dtype=np.float64).reshape(-1, 2, 2):
         w = max(int(round(float(np.linalg.norm(seg[1] - seg[0])) * PANEL_PX_PER_M)), 1)
+        if style == "glyphs":
+            out.append(glyph_row(h, w, rng))
+            continue
         row = np.empty((w, 3), dtype=np.float64)
         x = 0
         while x < w:
@@ -564,6 +587,102 @@ def panel_textures(wall_segments: np.ndarray, rng: np.random.Generator) -> list[
         img[-3:] *= 0.3
         out.append(np.clip(np.round(img * 255), 0, 255).astype(np.uint8))
     return out
+
+
+GLYPH_TILE_M = (0.3, 0.6)  # tile widths are drawn uniformly from this range
+#: background patterns of a tile and shapes drawn on it (:func:`_pattern`, :func:`_shape_mask`)
+GLYPH_PATTERNS = ("plain", "checker", "dots", "hbands", "vbands", "diagonal", "grid", "waves")
+GLYPH_SHAPES = ("disc", "ring", "square", "diamond", "triangle", "cross", "star", "bar", "chevron", "crescent")
+
+
+def _colour(rng: np.random.Generator, sat: tuple[float, float], val: tuple[float, float]) -> np.ndarray:
+    return np.array(colorsys.hsv_to_rgb(rng.uniform(0, 1), rng.uniform(*sat), rng.uniform(*val)))
+
+
+def _pattern(kind: str, yy: np.ndarray, xx: np.ndarray, period: float, phase: float) -> np.ndarray:
+    """A boolean (H, W) mask of background pattern ``kind`` (coordinates in pixels)."""
+    u, v = (xx + phase) / period, (yy + phase) / period
+    if kind == "plain":
+        return np.zeros(xx.shape, dtype=bool)
+    if kind == "checker":
+        return (np.floor(u) + np.floor(v)) % 2 == 0
+    if kind == "dots":
+        return (u % 1 - 0.5) ** 2 + (v % 1 - 0.5) ** 2 < 0.09
+    if kind == "hbands":
+        return v % 1 < 0.5
+    if kind == "vbands":
+        return u % 1 < 0.5
+    if kind == "diagonal":
+        return (u + v) % 1 < 0.5
+    if kind == "grid":
+        return (u % 1 < 0.15) | (v % 1 < 0.15)
+    if kind == "waves":
+        return (v + 0.3 * np.sin(2 * np.pi * u)) % 1 < 0.5
+    raise ValueError(kind)
+
+
+def _shape_mask(kind: str, yy: np.ndarray, xx: np.ndarray, cy: float, cx: float, r: float, angle: float) -> np.ndarray:
+    """A boolean mask of shape ``kind`` centred at (cy, cx), of radius ``r`` pixels, turned by ``angle``."""
+    c, s = math.cos(angle), math.sin(angle)
+    x = (c * (xx - cx) + s * (yy - cy)) / r
+    y = (-s * (xx - cx) + c * (yy - cy)) / r
+    rad = np.hypot(x, y)
+    if kind == "disc":
+        return rad < 1
+    if kind == "ring":
+        return (rad < 1) & (rad > 0.6)
+    if kind == "square":
+        return (np.abs(x) < 0.8) & (np.abs(y) < 0.8)
+    if kind == "diamond":
+        return np.abs(x) + np.abs(y) < 1
+    if kind == "triangle":
+        return (y < 0.6) & (y > 1.8 * np.abs(x) - 1)
+    if kind == "cross":
+        return ((np.abs(x) < 0.3) & (np.abs(y) < 1)) | ((np.abs(y) < 0.3) & (np.abs(x) < 1))
+    if kind == "star":
+        theta = np.arctan2(y, x)
+        return rad < 0.5 + 0.5 * np.abs(np.cos(2.5 * theta))
+    if kind == "bar":
+        return (np.abs(x) < 1) & (np.abs(y) < 0.3)
+    if kind == "chevron":
+        return (np.abs(y - 0.8 * np.abs(x)) < 0.3) & (np.abs(x) < 1)
+    if kind == "crescent":
+        return (rad < 1) & (np.hypot(x - 0.45, y) > 0.8)
+    raise ValueError(kind)
+
+
+def glyph_row(h: int, w: int, rng: np.random.Generator) -> np.ndarray:
+    """A (h, w, 3) uint8 wall panel: tiles of random widths (``GLYPH_TILE_M``), each with its own
+    background pattern in two colours and one large shape of a contrasting colour, placed, sized
+    and turned at random, with a dark joint between tiles and rails at top and bottom.
+
+    A view from 0.25 m spans 0.5 m of wall: one or two tiles, so each close-up view shows a pattern
+    and a shape that its neighbours a few cells along the wall do not share.
+    """
+    img = np.empty((h, w, 3), dtype=np.float64)
+    x = 0
+    while x < w:
+        tw = min(max(int(round(rng.uniform(*GLYPH_TILE_M) * PANEL_PX_PER_M)), 8), w - x)
+        yy, xx = np.mgrid[0:h, 0:tw].astype(np.float64)
+        base = _colour(rng, (0.1, 0.6), (0.45, 0.95))
+        second = _colour(rng, (0.1, 0.6), (0.3, 0.9))
+        kind = GLYPH_PATTERNS[int(rng.integers(len(GLYPH_PATTERNS)))]
+        pat = _pattern(kind, yy, xx, period=rng.uniform(6, 24), phase=rng.uniform(0, 24))
+        tile = np.where(pat[..., None], second, base)
+        shape = GLYPH_SHAPES[int(rng.integers(len(GLYPH_SHAPES)))]
+        r = rng.uniform(0.25, 0.45) * min(tw, h)
+        # the shape sits mostly in the band a close-up view sees (1.25-1.75 m above the floor)
+        cy = h * (PANEL_TOP - rng.uniform(1.3, 1.7)) / (PANEL_TOP - PANEL_BOTTOM)
+        cx = rng.uniform(0.35, 0.65) * tw
+        mask = _shape_mask(shape, yy, xx, cy, cx, r, rng.uniform(0, 2 * math.pi))
+        ink = _colour(rng, (0.7, 1.0), (0.15, 1.0))
+        tile[mask] = ink
+        tile[:, :2] *= 0.3  # the joint
+        img[:, x:x + tw] = tile
+        x += tw
+    img[:3] *= 0.3  # top and bottom rails
+    img[-3:] *= 0.3
+    return np.clip(np.round(img * 255), 0, 255).astype(np.uint8)
 
 
 # -------------------------------------------------------------------------- free cells, graph
@@ -877,15 +996,15 @@ def enumerate_scene(
     image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE,
     fov_deg: float = DEFAULT_FOV_DEG,
     cam_height: float = DEFAULT_CAM_HEIGHT,
-    wall_panels: bool = False,
+    wall_panels: str | bool = "none",
     name: str = "",
     progress: bool = False,
 ) -> RenderedScene:
     """Build ``spec``'s layout from ``numpy.random.default_rng(seed)`` and render every state.
 
-    ``image_size`` is (H, W). ``wall_panels`` paints a non-repeating band along every wall
-    (:func:`panel_textures`, from a generator of its own, so the layout and the states are the
-    same either way). Returns observation, location, rotation, graph, the layout and
+    ``image_size`` is (H, W). ``wall_panels`` (one of :data:`PANEL_STYLES`) paints a
+    non-repeating band along every wall (:func:`panel_textures`, from a generator of its own, so the
+    layout and the states are the same either way). Returns observation, location, rotation, graph, the layout and
     attrs (str/int/float only, ready for HDF5) naming the source, seed, room and camera.
     """
     if fov_deg <= 0 or fov_deg >= 180:
@@ -898,8 +1017,9 @@ def enumerate_scene(
     layout.free_cells = cells
     location, rotation, graph = build_graph(cells, layout.wall_segments)
 
-    panels = (panel_textures(layout.wall_segments, np.random.default_rng(derive_seed(seed, "wall_panels")))
-              if wall_panels else None)
+    style = panel_style(wall_panels)
+    panels = (panel_textures(layout.wall_segments, np.random.default_rng(derive_seed(seed, "wall_panels")), style)
+              if style != "none" else None)
 
     t0 = time.perf_counter()
     env = _make_env(layout, [(r.wall_tex, r.floor_tex, r.ceil_tex) for r in spec.rooms], image_size, panels)
@@ -941,6 +1061,8 @@ def enumerate_scene(
     }
     if panels is not None:
         attrs["wall_panels"] = len(panels)
+    if style == "glyphs":  # stripes record no style, so their dumps keep the bytes they had
+        attrs["wall_panel_style"] = style
     return RenderedScene(observation, location, rotation, graph, attrs, layout, seconds)
 
 

@@ -72,6 +72,16 @@ def build_grid(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any]
     return _finish(name, obs, loc, rot, graph, attrs, encoder_cfg, progress)
 
 
+def miniworld_panel_style(m: Mapping[str, Any]) -> str:
+    """``scenes.miniworld.wall_panels`` as a panel style, or a ConfigError naming the key."""
+    from pipeline.scenes.sources import miniworld as mw
+
+    try:
+        return mw.panel_style(m.get("wall_panels", False))
+    except ValueError as err:
+        raise ConfigError(f"scenes.miniworld.wall_panels: {err}") from None
+
+
 def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str, Any], progress: bool) -> Scene:
     from pipeline.scenes.sources import miniworld as mw
 
@@ -85,7 +95,7 @@ def build_miniworld(name: str, cfg: Mapping[str, Any], encoder_cfg: Mapping[str,
         image_size=tuple(int(v) for v in m["image_size"]),
         fov_deg=float(m["fov_deg"]),
         cam_height=float(m["cam_height"]),
-        wall_panels=bool(m.get("wall_panels", False)),
+        wall_panels=miniworld_panel_style(m),
         progress=progress,
     )
     attrs = {**dict(rendered.attrs), "source": "miniworld"}

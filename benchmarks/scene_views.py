@@ -1,0 +1,66 @@
+"""How well each scene's views identify their place: side by side for folders of scene dumps.
+
+  python benchmarks/scene_views.py data/scenes /tmp/glyphs/data/scenes   # one table, a block per folder
+
+Per scene (EfficientNet features as the dumps hold them, cosine between two states' features):
+
+- **twins >= 0.99**: share of states with another state at cosine 0.99 or more;
+- **far max**: the highest cosine between two states at least ``FAR_MOVES`` moves apart (the pair a
+  policy that takes one for the other walks off from);
+- **far median**: over states, the median of each state's highest cosine to a state that far;
+- **far >= 0.95**: share of states with a state that far at cosine 0.95 or more.
+
+Not a test: it reads dumps that a run built. The numbers it gave: ``benchmarks/scene_views.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+
+def view_stats(path: Path) -> dict[str, float]:
+    from pipeline.scenes.contract import read_scene
+    from pipeline.scenes.graph import distances_to
+    from pipeline.scenes.look import FAR_MOVES
+    from pipeline.scenes.lookalikes import cosines
+
+    scene = read_scene(path, load_observation=False, check_distances=False)
+    n = scene.num_states
+    d = np.asarray(distances_to(scene.graph, np.arange(n)).T, dtype=np.int64)
+    big = np.iinfo(np.int64).max
+    moves = np.minimum(np.where(d < 0, big, d), np.where(d.T < 0, big, d.T))
+    cos = cosines(scene.features())
+    far = np.where(moves >= FAR_MOVES, cos, -np.inf)
+    far_best = far.max(axis=1)
+    return {
+        "scene": path.stem, "states": n,
+        "twins >= 0.99 %": 100 * float((cos.max(axis=1) >= 0.99).mean()),
+        "max": float(cos.max()),
+        "far max": float(far_best.max()),
+        "far median": float(np.median(far_best)),
+        "far >= 0.95 %": 100 * float((far_best >= 0.95).mean()),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folders", nargs="+", type=Path, help="folders of scene dumps (<scene>.h5)")
+    args = ap.parse_args(argv)
+    rows = []
+    for folder in args.folders:
+        dumps = sorted(folder.glob("*.h5"))
+        if not dumps:
+            print(f"error: {folder}: no scene dump (*.h5) there", file=sys.stderr)
+            return 2
+        rows += [{"dumps": str(folder), **view_stats(p)} for p in dumps]
+    print(pd.DataFrame(rows).round(3).to_markdown(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
