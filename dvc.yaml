@@ -31,6 +31,7 @@ stages:
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
+      - pipeline/nav/unseen_scene.py
       - pipeline/scenes/checks.py
       - pipeline/scenes/contract.py
       - pipeline/scenes/encoders.py
@@ -207,6 +208,7 @@ stages:
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py
+      - pipeline/nav/inputs.py
       - pipeline/nav/model.py
       - pipeline/nav/optim.py
       - pipeline/nav/quality.py
@@ -262,6 +264,7 @@ stages:
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py
+      - pipeline/nav/inputs.py
       - pipeline/nav/model.py
       - pipeline/nav/optim.py
       - pipeline/nav/quality.py
@@ -396,6 +399,90 @@ stages:
         - train.env
       outs:
         - evaluations/generalisation/seed${item}
+
+  # The unseen-scene test: train on every scene but unseen_scene.scene, run on that one.
+  unseen_scene:
+    foreach: ${train.seeds}
+    do:
+      cmd: python -m pipeline.stages.unseen_scene --seed ${item}
+      deps:
+        - pipeline/stages/unseen_scene.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/imports.py
+        - pipeline/common/io.py
+        - pipeline/common/layout.py
+        - pipeline/common/params.py
+        - pipeline/common/progress.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/algorithms/a2c.py
+        - pipeline/nav/algorithms/bc.py
+        - pipeline/nav/algorithms/dagger.py
+        - pipeline/nav/algorithms/gail.py
+        - pipeline/nav/algorithms/registry.py
+        - pipeline/nav/datasets.py
+        - pipeline/nav/env.py
+        - pipeline/nav/evaluation.py
+        - pipeline/nav/inputs.py
+        - pipeline/nav/model.py
+        - pipeline/nav/optim.py
+        - pipeline/nav/quality.py
+        - pipeline/nav/schedule.py
+        - pipeline/nav/splits.py
+        - pipeline/nav/train.py
+        - pipeline/nav/unseen_scene.py
+        - pipeline/scenes/contract.py
+        - pipeline/scenes/experts.py
+        - pipeline/scenes/graph.py
+        - data/params_checked
+        - data/scenes
+        - data/splits/seed${item}
+        - data/experts
+        - data/datasets/seed${item}
+      params:
+        - scenes.names
+        - unseen_scene
+        - schedules.${unseen_scene.schedule}
+        - train.frames_per_unit
+        - train.samples_per_unit
+        - train.hidden
+        - train.matmul_dtype
+        - train.env
+        - train.drl
+        - train.bc
+        - train.dagger
+        - train.gail
+        - train.log_every_updates
+      outs:
+        - evaluations/unseen_scene/seed${item}
+
+  # The unseen-scene test's table: reports/unseen_scene.md
+  unseen_scene_report:
+    cmd: python -m pipeline.stages.unseen_scene_report
+    deps:
+      - pipeline/stages/unseen_scene_report.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/model.py
+      - pipeline/nav/splits.py
+      - pipeline/nav/unseen_scene.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/graph.py
+      - data/params_checked
+      - evaluations/unseen_scene
+    params:
+      - scenes.names
+      - schedules.${unseen_scene.schedule}
+      - train.seeds
+      - unseen_scene
+    outs:
+      - reports/unseen_scene.md:
+          cache: false
 
   report:
     cmd: python -m pipeline.stages.report

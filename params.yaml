@@ -407,6 +407,13 @@ generalisation:
   short_caps:
   - 1000
   traces_per_scene: 2
+unseen_scene:
+  scene: null
+  schedule: il1
+  caps:
+  - 1000
+  - 10000
+  seed: 0
 report:
   interval: bootstrap
   bootstrap: 1000

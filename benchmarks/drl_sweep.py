@@ -28,7 +28,7 @@ from pipeline.nav.model import SiameseActorCritic
 from pipeline.nav.quality import summarise, training_target_probe
 from pipeline.nav.schedule import train_config
 from pipeline.nav.train import matmul_dtype_of
-from pipeline.stages.train import load_scene_set
+from pipeline.nav.inputs import load_scene_set
 
 
 def _value(text: str):

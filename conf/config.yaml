@@ -56,6 +56,16 @@ generalisation:
   short_caps: [1000]         # and are also scored at its stated cap of 1,000
   traces_per_scene: 2        # trajectories drawn on the top-down map
 
+unseen_scene:
+  # The unseen-scene test (the re-implementation study's "scenes other than the training scene", on a
+  # scene the network never saw): `schedule` trains on every scene of scenes.names but `scene`, with
+  # the train stage's settings, then runs on `scene`'s unseen targets with each trained scene's head
+  # and with a fresh head, beside a random walk. One train stage per seed of train.seeds.
+  scene: null                # null: the last of scenes.names
+  schedule: il1              # IL 1 (about 4 minutes); a DRL schedule costs about 17 minutes here
+  caps: [1000, 10000]        # scored at each step cap (the study's stated 1,000 and its logs' 10,000)
+  seed: 0                    # the evaluation's random generator (a fresh head's init too)
+
 report:
   # 95% intervals: bootstrap (paired hierarchical: seeds, then targets within each seed and scene;
   # with the default single seed it resamples which targets were drawn, the variance that dominates

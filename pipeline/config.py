@@ -83,6 +83,7 @@ SECTION_RANGES = {
     "generalisation.seed": ">=0", "generalisation.targets_per_category": ">=1",
     "generalisation.starts_per_target": ">=1", "generalisation.max_steps": ">=1", "generalisation.short_caps": ">=1",
     "generalisation.traces_per_scene": ">=0",
+    "unseen_scene.caps": ">=1", "unseen_scene.seed": ">=0",
     "report.bootstrap": ">=1",
     "usv.seed": ">=0", "usv.seeds": ">=0", "usv.ablations.seeds": ">=0", "usv.train.total_steps.*": ">=1",
     "usv.train.torch_threads": ">=1", "usv.train.curve_points": ">=0", "usv.evaluate.n_episodes": ">=1", "usv.evaluate.*_seed": ">=0",

@@ -21,5 +21,8 @@ generalisation:
 evaluation:
   max_steps: 500
 
+unseen_scene:
+  caps: [100, 500]
+
 report:
   bootstrap: 50

@@ -2,7 +2,7 @@
 configuration and every listed schedule as the train stage does (unknown keys, numbers out of
 range and options outside their choices are refused there) and checks what the other navigation
 stages loop over or look up: the seeds, the schedules, the generalisation study's model and the
-report's options. Each refusal is one line naming the key, the value and what is valid."""
+report's options, and the unseen-scene test's held-out scene. Each refusal is one line naming the key, the value and what is valid."""
 
 from __future__ import annotations
 
@@ -31,6 +31,9 @@ def validate(params: dict[str, Any]) -> None:
     if gen not in names:
         raise ConfigError(f"generalisation.schedule: {gen!r}; must be one of train.schedule_names (its model is "
                           f"what the study tests): {', '.join(names)}")
+    from pipeline.nav.unseen_scene import check_unseen_scene
+
+    check_unseen_scene(params)
     report = params.get("report") or {}
     check_choice(report.get("interval"), tuple(INTERVALS), "report.interval")
     check_choice(report.get("failures"), FAILURE_READINGS, "report.failures")
@@ -63,3 +66,4 @@ def check_prefixes(prefixes: Any, parsed: dict[str, Any], schedules: dict[str, A
         if not any(longest_prefix(s, [sched]) for s in parsed.values()):
             raise ConfigError(f"{where}: {name!r} begins none of the schedules trained "
                               f"(train.schedule_names: {', '.join(parsed)}); drop it, its stage would train for nothing")
+

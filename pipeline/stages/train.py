@@ -55,31 +55,13 @@ from pipeline.common.layout import (
 from pipeline.common.params import ConfigError, get, load_params
 from pipeline.nav.curves import plot_curves
 from pipeline.nav.datasets import build_bc_dataset, read_bc_dataset
-from pipeline.nav.env import NavScene, SceneSet
+from pipeline.nav.env import SceneSet
+from pipeline.nav.inputs import load_scene_set
 from pipeline.nav.quality import (AccuracyProbe, Monitor, ProbeScene, episodes_probe, monitored_targets,
                                   training_target_probe)
 from pipeline.nav.schedule import Schedule, TrainConfig, longest_prefix, parse_schedule, train_config
 from pipeline.nav.model import save_model
 from pipeline.nav.train import RunResult, run_schedule, write_end_state
-
-
-def load_scene_set(names: Sequence[str], scenes_dir: Path, splits_dir: Path, experts_dir: Path) -> SceneSet:
-    """Scenes with their training targets (from the split) and distances (from the experts)."""
-    from pipeline.scenes.contract import read_scene
-    from pipeline.scenes.experts import read_table
-
-    out = []
-    for name in names:
-        scene = read_scene(scenes_dir / f"{name}.h5", load_observation=False, check_distances=False)
-        split = json.loads((splits_dir / f"{name}.json").read_text())
-        table = read_table(experts_dir / f"{name}.h5")
-        row = {int(g): i for i, g in enumerate(table.targets)}
-        train = np.asarray(split["train_targets"], np.int64)
-        missing = [int(g) for g in train if int(g) not in row]
-        if missing:
-            raise ConfigError(f"{experts_dir / (name + '.h5')}: lacks training targets {missing[:5]}; rerun experts")
-        out.append(NavScene.from_scene(scene, train, table.distance[[row[int(g)] for g in train]]))
-    return SceneSet(out)
 
 
 def build_monitor(scenes: SceneSet, bc_data: Sequence, cfg: TrainConfig, splits_dir: Path,

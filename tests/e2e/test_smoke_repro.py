@@ -311,6 +311,16 @@ def test_reports_hold_numbers(smoke_repo):
     assert [p["algorithm"] for p in dagger] == ["dagger"] and 0.0 <= dagger[0]["final_accuracy"] <= 1.0
     assert set(curves.probe) == {"train", "unseen"} and (curves.ratio >= 1.0).all()
     assert (curves.random_walk > 1.0).all() and (curves.groupby(["schedule", "seed"]).seconds.max() > 0).all()
+    # the unseen-scene test: trained without grid_b (the last scene), run there with grid_a's head,
+    # a fresh head and the random walk, scored at both smoke caps; its table in the report
+    unseen = pd.read_csv(repo / "evaluations/unseen_scene/seed0/episodes.csv")
+    assert set(unseen.scene) == {"grid_b"} and list(dict.fromkeys(unseen.policy)) == [
+        "head of grid_a", "fresh head", "random walk"]
+    assert {"success_100", "success_500"} <= set(unseen.columns)
+    table = (repo / "reports/unseen_scene.md").read_text()
+    assert "# The unseen-scene test" in table and "held out: grid_b" in table
+    assert "| policy on grid_b | success within 100 steps | success within 500 steps |" in table
+    assert "| head of grid_a |" in table and "| random walk |" in table
 
 
 def test_usv_report_holds_numbers(smoke_repo):

@@ -9,6 +9,7 @@ import pytest
 from pipeline.common.io import write_json
 from pipeline.common.params import ConfigError
 from pipeline.nav.datasets import read_bc_dataset
+from pipeline.nav.inputs import load_scene_set
 from pipeline.nav.model import load_model
 from pipeline.scenes.contract import write_scene
 from pipeline.scenes.graph import distances_to, optimal_action_mask, pack_mask
@@ -88,8 +89,8 @@ def test_the_monitor_probes_a_fixed_draw_of_training_targets_above_its_cap(tmp_p
 
     (tmp_path / "data/experts").mkdir(parents=True)
     _build(tmp_path)
-    scenes = train_stage.load_scene_set(["g", "c"], tmp_path / "data/scenes", tmp_path / "data/splits/seed0",
-                                        tmp_path / "data/experts")
+    scenes = load_scene_set(["g", "c"], tmp_path / "data/scenes", tmp_path / "data/splits/seed0",
+                            tmp_path / "data/experts")
     bc = [read_bc_dataset(tmp_path / f"data/datasets/seed0/{n}.npz") for n in ("g", "c")]
 
     def monitor(cap):
