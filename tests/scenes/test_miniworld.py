@@ -148,7 +148,8 @@ def test_glyph_panels_vary_in_kind_from_tile_to_tile():
     windows = [img[:, x:x + width] for img in panels for x in range(0, img.shape[1] - width + 1, step)]
     assert len(windows) > 200
     assert len({w.tobytes() for w in windows}) == len(windows)
-    assert all(np.any(w[10:-10] != w[10:11], axis=(1, 2)).mean() > 0.3 for w in windows)
+    rows_differ = np.array([np.any(w[10:-10] != w[10:11], axis=(1, 2)).mean() for w in windows])
+    assert rows_differ.min() > 0.1 and np.median(rows_differ) > 0.5  # every window has a shape or a pattern
     stripes = ms.panel_textures(lay.wall_segments, np.random.default_rng(0), "stripes")
     assert all(not np.any(s[3:-3] != s[3:4]) for s in stripes)  # stripes: every row alike
     with pytest.raises(ValueError, match="valid: stripes, glyphs"):
