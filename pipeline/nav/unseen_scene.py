@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline.common.params import ConfigError
+from pipeline.common.params import ConfigError, check_choice
 from pipeline.common.seeding import derive_seed
 from pipeline.nav.evaluation import episodes_for, random_walk_episodes, run_episodes
 from pipeline.nav.model import SceneHead, SiameseActorCritic
@@ -45,8 +45,7 @@ def check_unseen_scene(params: dict[str, Any]) -> tuple[str, list[str]]:
                           "or null (the last of them)")
     schedules = params.get("schedules") or {}
     sched = cfg.get("schedule")
-    if sched not in schedules:
-        raise ConfigError(f"unseen_scene.schedule: {sched!r}; valid: {', '.join(sorted(schedules))}")
+    check_choice(sched, tuple(sorted(schedules)), "unseen_scene.schedule")
     if "scenes" in (schedules[sched] or {}):
         raise ConfigError(f"unseen_scene.schedule: schedules.{sched} names its own scenes; the test trains on "
                           "every scene of scenes.names but unseen_scene.scene")
@@ -152,30 +151,20 @@ INTRO = (
     "head is), on that scene's unseen targets and starts; the random walk on the same trials is the control.")
 
 
-def unseen_scene_markdown(unseen: pd.DataFrame, held: str, *, with_scene: pd.DataFrame | None = None,
-                          with_scene_label: str = "", skipped: str = "") -> str:
+def unseen_scene_markdown(unseen: pd.DataFrame, held: str, *, skipped: str = "") -> str:
     """The unseen-scene table: per policy, success within each cap (over every seed's trials),
     mean steps at the longest cap, targets reached at least once, the failed trials' median final
-    distance, seeds. ``with_scene``: evaluation records of the same schedule trained *with* the
-    held-out scene (its own head), scored at the same caps, as the row ``with_scene_label``."""
+    distance, seeds."""
     if skipped:
         return f"Not run: {skipped}.\n"
     caps = caps_of(unseen)
-    rows = [(p, unseen_scene_summary(g.drop(columns="seed")).iloc[0], g["seed"].nunique())
-            for p, g in unseen.groupby("policy", sort=False)]
-    if with_scene is not None and len(with_scene):
-        w = with_scene.assign(policy=with_scene_label)
-        for c in caps:
-            w[f"success_{c}"] = w["success"].astype(bool) & (w["steps"] <= c)
-        w["steps"] = np.minimum(w["steps"], caps[-1])
-        rows.append((with_scene_label, unseen_scene_summary(w.drop(columns=["seed", "schedule"])).iloc[0],
-                     w["seed"].nunique()))
     head = ["policy on " + held] + [f"success within {c:,} steps" for c in caps] + \
         [f"mean steps (a failure at {caps[-1]:,})", "targets reached", "failures: median final distance", "seeds"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for policy, r, n_seeds in rows:
+    for policy, g in unseen.groupby("policy", sort=False):
+        r = unseen_scene_summary(g.drop(columns="seed")).iloc[0]
         dist = r["failed_median_distance"]
         lines.append(f"| {policy} | " + " | ".join(f"{r[f'success_{c}']:.1%}" for c in caps) +
                      f" | {r['mean_steps']:,.0f} | {int(r['targets_reached'])} of {int(r['targets'])} | "
-                     f"{'-' if not np.isfinite(dist) else f'{dist:.0f}'} | {n_seeds} |")
+                     f"{'-' if not np.isfinite(dist) else f'{dist:.0f}'} | {g['seed'].nunique()} |")
     return "\n".join(lines) + "\n"

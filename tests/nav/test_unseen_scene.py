@@ -135,7 +135,7 @@ def test_the_stage_trains_without_the_held_out_scene_and_runs_on_it(tmp_path):
         stage.run(0, params, root=tmp_path)
 
 
-def test_the_table_puts_the_schedule_trained_with_the_scene_beside_the_test():
+def test_the_table_by_hand():
     from pipeline.nav.unseen_scene import unseen_scene_markdown
 
     unseen = pd.DataFrame({
@@ -143,20 +143,13 @@ def test_the_table_puts_the_schedule_trained_with_the_scene_beside_the_test():
         "target": [2, 2, 2, 2, 2, 2], "start": [0, 1] * 3, "steps": [50, 50, 50, 3, 20, 40],
         "success": [False, False, False, True, True, True], "shortest": 2, "final_distance": [4, 6, 1, 0, 0, 0],
         "success_5": [False, False, False, True, False, False], "success_50": [False, False, False, True, True, True]})
-    # the same schedule trained with the scene: steps 2 and 30 (within 50), and a failure at its own cap
-    with_scene = pd.DataFrame({"schedule": "il1", "seed": 0, "scene": "c", "target": 2, "start": [0, 1, 3],
-                               "steps": [2, 30, 10000], "success": [True, True, False], "shortest": 2,
-                               "final_distance": [0, 0, 5]})
-    md = unseen_scene_markdown(unseen, "c", with_scene=with_scene, with_scene_label="IL 1 trained with c (its own head)")
-    lines = md.splitlines()
+    lines = unseen_scene_markdown(unseen, "c").splitlines()
     assert lines[0].startswith("| policy on c | success within 5 steps | success within 50 steps | mean steps (a failure at 50)")
     assert lines[2] == "| head of g | 0.0% | 0.0% | 50 | 0 of 1 | 5 | 1 |"
     assert lines[3] == "| fresh head | 50.0% | 50.0% | 26 | 1 of 1 | 1 | 1 |"
     assert lines[4] == "| random walk | 0.0% | 100.0% | 30 | 1 of 1 | - | 1 |"
-    # 2 -> within 5; 30 -> within 50; the failure counts at the longest cap (50): mean (2 + 30 + 50) / 3
-    assert lines[5] == "| IL 1 trained with c (its own head) | 33.3% | 66.7% | 27 | 1 of 1 | 5 | 1 |"
+    assert len(lines) == 5
     assert unseen_scene_markdown(pd.DataFrame(), "c", skipped="one scene") == "Not run: one scene.\n"
-    assert "| IL 1" not in unseen_scene_markdown(unseen, "c")  # without it, the test's rows only
 
 
 def test_the_report_stage_reads_every_seed_and_says_when_the_test_could_not_run(tmp_path):
