@@ -14,7 +14,8 @@ the pipeline's do, and times ``A2C.update`` for
 The two alternate in rounds (each round times ``--updates`` updates of each, the order flipped
 every round) so that the machine's drift hits both; the ratio of their medians is the figure to
 compare. Both matmul paths are measured: float32, and bfloat16 where the CPU runs it natively
-(elsewhere the trainer falls back to float32, and so does this benchmark, saying so).
+(elsewhere the trainer falls back to float32, and so does this benchmark, saying so; ``--emulated``
+then times bfloat16 as oneDNN emulates it on AVX-512 CPUs without BF16 units, against float32).
 """
 
 from __future__ import annotations
@@ -67,6 +68,8 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=8)
     p.add_argument("--updates", type=int, default=3, help="updates of each variant per round")
     p.add_argument("--agents", type=int, default=512, help="agents per scene (the default unit: 512)")
+    p.add_argument("--emulated", action="store_true",
+                   help="without native bfloat16: also time bfloat16 as oneDNN emulates it against float32")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {args.threads} threads, 6 scenes x {args.agents} agents x 5 steps per update")
@@ -75,6 +78,13 @@ def main() -> None:
         paths.append(("bfloat16", torch.bfloat16))
     else:
         print("bfloat16: not native on this CPU (the trainer falls back to float32); float32 only")
+        if args.emulated:  # what training did on AVX-512 CPUs without BF16 before the fallback knew them
+            runs = {"float32": trainers(torch.float32, args.agents)["from rollout"],
+                    "emulated bfloat16": trainers(torch.bfloat16, args.agents)["from rollout"]}
+            med = measure(runs, args.rounds, args.updates)
+            for name, sec in med.items():
+                print(f"{name:17s} from rollout {sec:.3f} s/update = {sec * UPDATES_PER_UNIT / 60:5.1f} min per unit")
+            print(f"emulated bfloat16 / float32: {med['emulated bfloat16'] / med['float32']:.2f}x")
     for label, dtype in paths:
         med = measure(trainers(dtype, args.agents), args.rounds, args.updates)
         for name, sec in med.items():

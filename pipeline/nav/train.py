@@ -76,9 +76,13 @@ def matmul_dtype_of(name: str) -> torch.dtype:
 
 
 def bfloat16_is_native() -> bool:
-    """Whether oneDNN runs bfloat16 matmuls natively on this CPU."""
+    """Whether this CPU multiplies bfloat16 in hardware: AVX512-BF16 or AMX tiles (x86). oneDNN's
+    own check (``torch.ops.mkldnn._is_mkldnn_bf16_supported``) says yes on every AVX-512 CPU, also
+    on those without either unit, where it emulates bfloat16: measured 2.95x slower than float32
+    per DRL update on an Intel Xeon with AVX-512F and no BF16 (benchmarks/drl_unit_bench.py). CPUs
+    other than x86 read as not native, so they train in float32."""
     try:
-        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+        return bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())
     except (AttributeError, RuntimeError):
         return False
 

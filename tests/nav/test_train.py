@@ -264,6 +264,20 @@ def test_bfloat16_falls_back_to_float32_without_native_support(monkeypatch, caps
         tr.matmul_dtype_of("fp8")
 
 
+def test_bfloat16_is_native_only_with_bf16_hardware_whatever_onednn_says(monkeypatch):
+    # oneDNN calls every AVX-512 CPU bfloat16-capable and emulates it there (about 3x slower than
+    # float32): only the AVX512-BF16 or AMX flags make it native.
+    from pipeline.nav import train as tr
+
+    monkeypatch.setattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", lambda: True, raising=False)
+    for avx512_bf16, amx, native in ((False, False, False), (True, False, True), (False, True, True)):
+        monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda v=avx512_bf16: v)
+        monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda v=amx: v)
+        assert tr.bfloat16_is_native() is native
+    monkeypatch.delattr(torch.cpu, "_is_amx_tile_supported")
+    assert tr.bfloat16_is_native() is False  # a torch without the probe: float32
+
+
 def test_a_schedule_keeps_its_name_whatever_its_algorithms_are_called():
     for algo in ("drl", "a2c", "bc", "il", "dagger"):
         s = sched([{"algorithm": algo, "budget": {"frames": 10}}], name="my_schedule")
