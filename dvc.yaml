@@ -510,6 +510,7 @@ stages:
       - pipeline/nav/records.py
       - pipeline/nav/report.py
       - pipeline/nav/splits.py
+      - pipeline/nav/unseen_scene.py
       - pipeline/scenes/contract.py
       - pipeline/scenes/graph.py
       - pipeline/scenes/lookalikes.py
@@ -531,6 +532,7 @@ stages:
       - splits
       - evaluation
       - generalisation
+      - unseen_scene
       - report
     outs:
       - reports/table1.csv:

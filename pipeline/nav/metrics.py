@@ -67,12 +67,25 @@ def per_target(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
     check_records(df)
     if failures not in FAILURE_READINGS:
         raise ValueError(f"report.failures: {failures!r}; valid: {', '.join(FAILURE_READINGS)}")
-    d = df.assign(ok_steps=df["steps"].where(df["success"].astype(bool)))
+    d = df.assign(ok_steps=df["steps"].where(df["success"].astype(bool)),
+                  over_shortest=path_ratio(df))
     g = d.groupby(["schedule", "seed", "scene", "target"], sort=True)
     out = g.agg(avg_steps=("steps" if failures == "cap" else "ok_steps", "mean"), success_rate=("success", "mean"),
-                trials=("steps", "size")).reset_index()
+                trials=("steps", "size"), median_over_shortest=("over_shortest", "median")).reset_index()
     out["pair_failed"] = out["success_rate"] < 0.5  # more than 50% of the trials failed
+    out["pair_within"] = out["median_over_shortest"] <= PAIR_WITHIN
     return out
+
+
+PAIR_WITHIN = 2.0
+"""a (target, scene) pair is reached "within 2x" when the median over its starts of steps / shortest
+path is at most this (a failed trial counts at the cap, so more than half failing is never within)"""
+
+
+def path_ratio(df: pd.DataFrame) -> pd.Series:
+    """Steps over the shortest path, per episode (a failure at the cap; a shortest path of 0 as 1)."""
+    return pd.Series(df["steps"].to_numpy(dtype=float) / np.maximum(df["shortest"].to_numpy(dtype=float), 1.0),
+                     index=df.index)
 
 
 def scene_stats(df: pd.DataFrame, failures: str = "cap") -> pd.DataFrame:
@@ -263,14 +276,15 @@ def spl(df: pd.DataFrame) -> pd.Series:
 
 
 def summary(df: pd.DataFrame) -> pd.DataFrame:
-    """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs; mean and
-    min/max over seeds."""
+    """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs and the share
+    of pairs reached within 2x the shortest path (:data:`PAIR_WITHIN`); mean and min/max over seeds."""
     check_records(df)
     d = df.assign(spl=spl(df))
     per_seed = d.groupby(["schedule", "seed"]).agg(avg_steps=("steps", "mean"), success_rate=("success", "mean"),
                                                     spl=("spl", "mean"))
-    failed = per_target(df).groupby(["schedule", "seed"])["pair_failed"].sum()
-    per_seed["failed_pairs"] = failed
+    pairs = per_target(df).groupby(["schedule", "seed"])
+    per_seed["failed_pairs"] = pairs["pair_failed"].sum()
+    per_seed["pairs_within"] = pairs["pair_within"].mean()
     return per_seed.groupby(level="schedule").agg(["mean", "min", "max"])
 
 

@@ -343,12 +343,13 @@ def claims_markdown(rows: Sequence[Mapping[str, str]], rule: str = VERDICT_RULE)
 
 
 def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
-    """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs (mean over
-    seeds, with the range across seeds)."""
+    """Absolute numbers per schedule: average steps, success rate, SPL, failed pairs, pairs within
+    2x the shortest path (mean over seeds, with the range across seeds)."""
     from pipeline.nav.metrics import summary
 
     s = summary(records)
-    lines = ["| schedule | average steps | success rate | SPL | failed target pairs |", "|---|---|---|---|---|"]
+    lines = ["| schedule | average steps | success rate | SPL | failed target pairs | pairs within 2x shortest |",
+             "|---|---|---|---|---|---|"]
     for sched in [o for o in order if o in s.index]:
         r = s.loc[sched]
 
@@ -356,7 +357,7 @@ def absolute_markdown(records: pd.DataFrame, order: Sequence[str]) -> str:
             return f"{fmt.format(r[(col, 'mean')])} ({fmt.format(r[(col, 'min')])}-{fmt.format(r[(col, 'max')])})"
 
         lines.append(f"| {label(sched)} | {f('avg_steps', '{:.1f}')} | {f('success_rate', '{:.1%}')} | "
-                     f"{f('spl', '{:.3f}')} | {f('failed_pairs', '{:.1f}')} |")
+                     f"{f('spl', '{:.3f}')} | {f('failed_pairs', '{:.1f}')} | {f('pairs_within', '{:.1%}')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -403,7 +404,8 @@ GEOMETRIC_INTRO = ("Geometric mean over seeds [95% interval] (`report.aggregatio
 
 
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
-                 has_curves: bool = False, nov_md: str = "", alike_md: str = "", table_intro: str = TABLE1_INTRO,
+                 has_curves: bool = False, nov_md: str = "", alike_md: str = "", unseen_md: str = "",
+                 table_intro: str = TABLE1_INTRO,
                  claims_rule: str = VERDICT_RULE) -> str:
     schedules = list(get(params, "train.schedule_names"))
     seeds = [int(s) for s in get(params, "train.seeds")]
@@ -449,7 +451,9 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
     lines += ["", "## Table 1", "", table_intro, "",
               t1_md, "![Figure 4](figure4.png)", "", "## Claims of the study", "", claims_markdown(claims, claims_rule),
               "(The study's prose swaps the two mixed orders; its table is the reference used here.)", "",
-              "## Absolute numbers", "", abs_md]
+              "## Absolute numbers", "", abs_md,
+              "Pairs within 2x shortest: the share of unseen (scene, target) pairs whose median over starts of "
+              "steps / shortest path is at most 2 (a failure counts at the cap).", ""]
     if nov_md:
         lines += ["## Generalisation against novelty", "",
                   "Each unseen target's distance from the nearest training target of its scene (steps from that "
@@ -465,6 +469,8 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
                   "look-alike to the unseen target (number of target-seed pairs); rho: Spearman's rank correlation "
                   "of that distance and the success rate. The random walk, which looks at nothing, is the "
                   "control.", "", alike_md, "![look-alikes](lookalikes.png)", ""]
+    if unseen_md:
+        lines += ["## A scene the network never saw", "", unseen_md]
     if has_gen:
         lines += ["## Re-implementation study: generalisation of the DRL model", "",
                   f"Model: `{get(params, 'generalisation.schedule')}`; episodes run to {get(params, 'generalisation.max_steps')} "

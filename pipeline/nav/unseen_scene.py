@@ -18,6 +18,8 @@ one). A random walk on the same trials is the reference.
 from __future__ import annotations
 
 import copy
+import json
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -132,7 +134,7 @@ def unseen_scene_summary(records: pd.DataFrame) -> pd.DataFrame:
     for policy, g in records.groupby("policy", sort=False):
         row: dict = {"policy": policy, "trials": int(len(g))}
         for c in caps:
-            row[f"success_{c}"] = float(g[f"success_{c}"].mean())
+            row[f"success_{c}"] = float(g[f"success_{c}"].astype(float).mean())  # NaN: a cap not scored
         row["mean_steps"] = float(g["steps"].mean())
         reached = g.groupby("target")["success"].any()
         row["targets_reached"] = int(reached.sum())
@@ -151,10 +153,49 @@ INTRO = (
     "head is), on that scene's unseen targets and starts; the random walk on the same trials is the control.")
 
 
+def read_unseen_scene(root: Path, seeds: Sequence[int]) -> tuple[pd.DataFrame, str]:
+    """Every seed's unseen-scene trials (``evaluations/unseen_scene/seed<k>/``, a ``seed`` column
+    added), and the reason the test did not run ('' when it ran; a seed that skipped it has no rows)."""
+    from pipeline.common.layout import evaluation_dir
+
+    frames, skipped = [], ""
+    for seed in seeds:
+        d = evaluation_dir(NAME, int(seed), root)
+        if not (d / "summary.json").exists():
+            raise FileNotFoundError(f"{d}/summary.json: missing; run `dvc repro {NAME}@{seed}`")
+        summary = json.loads((d / "summary.json").read_text())
+        if "skipped" in summary:
+            skipped = summary["skipped"]
+            continue
+        frames.append(pd.read_csv(d / "episodes.csv").assign(seed=int(seed)))
+    if frames:
+        return pd.concat(frames, ignore_index=True), ""
+    return pd.DataFrame(), skipped or "no seed"
+
+
+def with_scene_rows(records: pd.DataFrame, label: str, caps: Sequence[int]) -> pd.DataFrame:
+    """The schedule's own evaluation on the held-out scene (``records``: the evaluate stage's trials
+    of that schedule and scene, every seed), trained *with* the scene and run with its own head, in
+    the unseen-scene records' form: the same split's targets and starts. A cap beyond the
+    evaluation's own (``steps`` of a failure) is not scored (NaN); final distances are not recorded."""
+    eval_cap = int(records["steps"].max()) if len(records) else 0
+    out = pd.DataFrame({"scene": records["scene"], "policy": label, "target": records["target"],
+                        "start": records["start"], "steps": records["steps"], "success": records["success"],
+                        "shortest": records["shortest"], "final_distance": np.nan, "seed": records["seed"]})
+    ok = out["success"].astype(bool)
+    for c in caps:
+        out[f"success_{c}"] = (ok & (out["steps"] <= c)) if (c <= eval_cap or ok.all()) else np.nan
+    return out.reset_index(drop=True)
+
+
+def _pct(x: float) -> str:
+    return "-" if not np.isfinite(x) else f"{x:.1%}"
+
+
 def unseen_scene_markdown(unseen: pd.DataFrame, held: str, *, skipped: str = "") -> str:
     """The unseen-scene table: per policy, success within each cap (over every seed's trials),
     mean steps at the longest cap, targets reached at least once, the failed trials' median final
-    distance, seeds."""
+    distance, seeds. Rows of :func:`with_scene_rows` may follow the test's own."""
     if skipped:
         return f"Not run: {skipped}.\n"
     caps = caps_of(unseen)
@@ -164,7 +205,7 @@ def unseen_scene_markdown(unseen: pd.DataFrame, held: str, *, skipped: str = "")
     for policy, g in unseen.groupby("policy", sort=False):
         r = unseen_scene_summary(g.drop(columns="seed")).iloc[0]
         dist = r["failed_median_distance"]
-        lines.append(f"| {policy} | " + " | ".join(f"{r[f'success_{c}']:.1%}" for c in caps) +
+        lines.append(f"| {policy} | " + " | ".join(_pct(r[f"success_{c}"]) for c in caps) +
                      f" | {r['mean_steps']:,.0f} | {int(r['targets_reached'])} of {int(r['targets'])} | "
                      f"{'-' if not np.isfinite(dist) else f'{dist:.0f}'} | {g['seed'].nunique()} |")
     return "\n".join(lines) + "\n"

@@ -2,6 +2,7 @@
 
     python -m pipeline.stages.report
         reads  evaluations/*/seed*/{episodes.csv,summary.json}, evaluations/generalisation/seed*/,
+               evaluations/unseen_scene/seed*/ (the unseen-scene test),
                models/nav/*/seed*/{phases,quality}.json (training), data/scenes/*.h5 (attributes, maps,
                distances, features), data/splits/seed*/*.json (targets, for novelty and look-alikes)
         writes reports/table1.{csv,md}, reports/table1_other_reading.csv, reports/figure4.{csv,png},
@@ -39,6 +40,8 @@ from pipeline.nav.records import (
     training_phases,
 )
 from pipeline.nav.report import READINGS, render_index
+from pipeline.nav.unseen_scene import INTRO, NAME as UNSEEN_SCENE, caps_of, check_unseen_scene, read_unseen_scene, \
+    unseen_scene_markdown, with_scene_rows
 
 
 def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
@@ -119,6 +122,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
             plot_hard_targets(hard, root / SCENES, tmp / "hard_targets.png")
             alike_md += "\n![the hardest unseen targets and their look-alikes](hard_targets.png)\n"
         abs_md = rp.absolute_markdown(records, order)
+        unseen_md = _unseen_scene_section(params, root, records, seeds)
         (tmp / "absolute.md").write_text("# Absolute numbers per schedule\n\n" + abs_md)
         curves.to_csv(tmp / "learning_curves.csv", index=False, float_format="%.4f")
         plot_curves_vs_time(curves, schedules, int(get(params, "train.monitor.max_steps")),
@@ -144,7 +148,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         write_json(tmp / "metrics.json", metrics)
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
                              bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md,
-                             alike_md=alike_md,
+                             alike_md=alike_md, unseen_md=unseen_md,
                              **({"table_intro": rp.GEOMETRIC_INTRO, "claims_rule": rp.PAIRED_RULE}
                                 if aggregation == "geometric" else {}))
         (tmp / "index.md").write_text(index)
@@ -154,6 +158,22 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         f.replace(out / f.name)
     staging.rmdir()
     return {"claims": claims, "table": table}
+
+
+def _unseen_scene_section(params: Mapping[str, Any], root: Path, records: pd.DataFrame, seeds: list[int]) -> str:
+    """The unseen-scene test's table (stage unseen_scene), with the tested schedule's own evaluation
+    on the held-out scene below it: the same network trained with that scene, on the same trials."""
+    held, trained = check_unseen_scene(dict(params))
+    unseen, skipped = read_unseen_scene(root, seeds)
+    cfg = get(params, UNSEEN_SCENE)
+    if not skipped:
+        own = records[(records.schedule == cfg["schedule"]) & (records.scene == held)]
+        unseen = pd.concat([unseen, with_scene_rows(own, f"{rp.label(cfg['schedule'])} trained with the scene, its "
+                                                         "own head (evaluate stage)", caps_of(unseen))],
+                           ignore_index=True)
+    return (f"{INTRO} Trained: `{cfg['schedule']}` on {', '.join(trained) or 'no scene'}; held out: {held} "
+            f"(`unseen_scene`). The last row is the same schedule trained with {held} (the evaluate stage's "
+            "trials, the same targets and starts).\n\n" + unseen_scene_markdown(unseen, held, skipped=skipped))
 
 
 @cli

@@ -321,6 +321,10 @@ def test_reports_hold_numbers(smoke_repo):
     assert "# The unseen-scene test" in table and "held out: grid_b" in table
     assert "| policy on grid_b | success within 100 steps | success within 500 steps |" in table
     assert "| head of grid_a |" in table and "| random walk |" in table
+    # the index carries the test too, with IL 1's own evaluation on grid_b (trained with it) below it
+    section = index.split("## A scene the network never saw", 1)[1].split("\n## ", 1)[0]
+    assert "| head of grid_a |" in section and "| IL 1 trained with the scene, its own head (evaluate stage) |" in section
+    assert "| pairs within 2x shortest |" in index
 
 
 def test_usv_report_holds_numbers(smoke_repo):

@@ -105,6 +105,22 @@ def test_failed_pair_and_spl():
     assert pt.pair_failed.tolist() == [True, False]
     assert spl(df).tolist() == [0.0, 0.0, 0.5, 1.0]
     assert summary(df).loc["s", ("failed_pairs", "mean")] == 1
+    # median over starts of steps / shortest: target 0 (3333, 3333, 2) -> not within 2x; target 1 (1) -> within
+    assert pt.median_over_shortest.tolist() == pytest.approx([10000 / 3, 1.0])
+    assert pt.pair_within.tolist() == [False, True] and summary(df).loc["s", ("pairs_within", "mean")] == 0.5
+
+
+def test_a_pair_within_2x_is_judged_by_its_median_start():
+    def rows(steps, success, shortest=4):
+        return [dict(schedule="s", seed=0, scene="a", target=0, start=i, steps=n, success=ok, shortest=shortest)
+                for i, (n, ok) in enumerate(zip(steps, success))]
+
+    # ratios 1 and 3: the median, 2, is within; 1 and 3.5 is not; two of three at the cap is not
+    assert per_target(pd.DataFrame(rows([4, 12], [True, True]))).pair_within.tolist() == [True]
+    assert per_target(pd.DataFrame(rows([4, 14], [True, True]))).pair_within.tolist() == [False]
+    assert per_target(pd.DataFrame(rows([4, 500, 500], [True, False, False]))).pair_within.tolist() == [False]
+    # a start at the target (shortest 0) counts its steps over 1, never divides by 0
+    assert per_target(pd.DataFrame(rows([0, 1], [True, True], shortest=0))).pair_within.tolist() == [True]
 
 
 def test_failures_counted_both_ways_by_hand():

@@ -152,6 +152,26 @@ def test_the_table_by_hand():
     assert unseen_scene_markdown(pd.DataFrame(), "c", skipped="one scene") == "Not run: one scene.\n"
 
 
+def test_the_schedule_trained_with_the_scene_joins_the_table_by_hand():
+    from pipeline.nav.unseen_scene import unseen_scene_markdown, with_scene_rows
+
+    unseen = pd.DataFrame({
+        "seed": 0, "scene": "c", "policy": [RANDOM, RANDOM], "target": [2, 2], "start": [0, 1], "steps": [20, 40],
+        "success": [True, True], "shortest": 2, "final_distance": [0, 0], "success_5": [False, False],
+        "success_50": [True, True]})
+    # the evaluate stage's trials of the schedule on c (cap 50): 3 steps, 30 steps, a failure at 50
+    own = pd.DataFrame({"schedule": "il1", "seed": 0, "scene": "c", "target": 2, "start": [0, 1, 2],
+                        "steps": [3, 30, 50], "success": [True, True, False], "shortest": 2})
+    rows = with_scene_rows(own, "IL 1 with c", [5, 50])
+    assert rows["success_5"].tolist() == [True, False, False] and rows["success_50"].tolist() == [True, True, False]
+    lines = unseen_scene_markdown(pd.concat([unseen, rows], ignore_index=True), "c").splitlines()
+    assert lines[-1] == "| IL 1 with c | 33.3% | 66.7% | 28 | 1 of 1 | - | 1 |"
+    # a cap beyond the evaluation's own is not scored: shown as "-", not as a failure
+    late = with_scene_rows(own, "IL 1 with c", [5, 500])
+    assert late["success_500"].isna().all()
+    assert unseen_scene_markdown(late, "c").splitlines()[-1] == "| IL 1 with c | 33.3% | - | 28 | 1 of 1 | - | 1 |"
+
+
 def test_the_report_stage_reads_every_seed_and_says_when_the_test_could_not_run(tmp_path):
     from pipeline.stages import unseen_scene_report
 
