@@ -1,7 +1,8 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 # train@<schedule>-<seed> for each. One seed by default: on 2 cores a seed's 9 schedules train in
-# about 70 min without bfloat16 units (about 25 with them); `train.seeds=[0,1,2]` for intervals over seeds.
+# 52 min in float32 (an Intel Xeon, 2026-12-19; plus about 19 min of monitoring), about 25 with bfloat16 units;
+# `train.seeds=[0,1,2]` for intervals over seeds.
 seeds: [0]
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
 # Schedules that begin others: each is trained once per seed (stage train_prefix), and every
@@ -13,7 +14,7 @@ datasets_seed: 0                      # predecessor draws of the BC "path" histo
 # (benchmarks/drl_sweep.md): a DRL unit is 1,400 updates of 6 scenes x 512 agents x 5 steps. On two
 # sets of 5 training targets per scene, every default scene's training-target episode length was
 # <= 2x the shortest path after 1,200 and after 1,300 updates (<= 1.43x and <= 1.36x at 1,200 and
-# 1,400); about 6.5 min on 2 cores with bfloat16, 14.6 without. An IL unit is 3M samples: with 5
+# 1,400); about 6.5 min on 2 cores with bfloat16, 12.3-13.4 in float32 (Intel Xeon). An IL unit is 3M samples: with 5
 # targets 98.6-98.9% BC accuracy; with every state (the default split) about 79%, 4 min here (see
 # benchmarks/coverage_ladder.md). With prefixes a seed trains 3 DRL, 3 IL and 3 DAgger units.
 frames_per_unit: 21504000             # DRL: environment steps per unit (1,400 updates of 15,360 frames)
