@@ -66,4 +66,3 @@ def check_prefixes(prefixes: Any, parsed: dict[str, Any], schedules: dict[str, A
         if not any(longest_prefix(s, [sched]) for s in parsed.values()):
             raise ConfigError(f"{where}: {name!r} begins none of the schedules trained "
                               f"(train.schedule_names: {', '.join(parsed)}); drop it, its stage would train for nothing")
-

@@ -173,12 +173,12 @@ def read_unseen_scene(root: Path, seeds: Sequence[int]) -> tuple[pd.DataFrame, s
     return pd.DataFrame(), skipped or "no seed"
 
 
-def with_scene_rows(records: pd.DataFrame, label: str, caps: Sequence[int]) -> pd.DataFrame:
+def with_scene_rows(records: pd.DataFrame, label: str, caps: Sequence[int], eval_cap: int) -> pd.DataFrame:
     """The schedule's own evaluation on the held-out scene (``records``: the evaluate stage's trials
     of that schedule and scene, every seed), trained *with* the scene and run with its own head, in
     the unseen-scene records' form: the same split's targets and starts. A cap beyond the
-    evaluation's own (``steps`` of a failure) is not scored (NaN); final distances are not recorded."""
-    eval_cap = int(records["steps"].max()) if len(records) else 0
+    evaluation's own (``eval_cap``, ``evaluation.max_steps``) is not scored (NaN) unless every trial
+    succeeded; final distances are not recorded."""
     out = pd.DataFrame({"scene": records["scene"], "policy": label, "target": records["target"],
                         "start": records["start"], "steps": records["steps"], "success": records["success"],
                         "shortest": records["shortest"], "final_distance": np.nan, "seed": records["seed"]})

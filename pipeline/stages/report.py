@@ -169,7 +169,8 @@ def _unseen_scene_section(params: Mapping[str, Any], root: Path, records: pd.Dat
     if not skipped:
         own = records[(records.schedule == cfg["schedule"]) & (records.scene == held)]
         unseen = pd.concat([unseen, with_scene_rows(own, f"{rp.label(cfg['schedule'])} trained with the scene, its "
-                                                         "own head (evaluate stage)", caps_of(unseen))],
+                                                         "own head (evaluate stage)", caps_of(unseen),
+                                                   int(get(params, "evaluation.max_steps")))],
                            ignore_index=True)
     return (f"{INTRO} Trained: `{cfg['schedule']}` on {', '.join(trained) or 'no scene'}; held out: {held} "
             f"(`unseen_scene`). The last row is the same schedule trained with {held} (the evaluate stage's "

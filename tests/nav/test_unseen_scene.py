@@ -162,12 +162,12 @@ def test_the_schedule_trained_with_the_scene_joins_the_table_by_hand():
     # the evaluate stage's trials of the schedule on c (cap 50): 3 steps, 30 steps, a failure at 50
     own = pd.DataFrame({"schedule": "il1", "seed": 0, "scene": "c", "target": 2, "start": [0, 1, 2],
                         "steps": [3, 30, 50], "success": [True, True, False], "shortest": 2})
-    rows = with_scene_rows(own, "IL 1 with c", [5, 50])
+    rows = with_scene_rows(own, "IL 1 with c", [5, 50], eval_cap=50)
     assert rows["success_5"].tolist() == [True, False, False] and rows["success_50"].tolist() == [True, True, False]
     lines = unseen_scene_markdown(pd.concat([unseen, rows], ignore_index=True), "c").splitlines()
     assert lines[-1] == "| IL 1 with c | 33.3% | 66.7% | 28 | 1 of 1 | - | 1 |"
     # a cap beyond the evaluation's own is not scored: shown as "-", not as a failure
-    late = with_scene_rows(own, "IL 1 with c", [5, 500])
+    late = with_scene_rows(own, "IL 1 with c", [5, 500], eval_cap=50)
     assert late["success_500"].isna().all()
     assert unseen_scene_markdown(late, "c").splitlines()[-1] == "| IL 1 with c | 33.3% | - | 28 | 1 of 1 | - | 1 |"
 
