@@ -24,7 +24,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from pipeline.nav.model import HISTORY, SiameseActorCritic, sample_actions
+from pipeline.nav.model import HISTORY, NUM_ACTIONS, SiameseActorCritic, sample_actions
 from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene, read_scene
 
@@ -63,7 +63,7 @@ def check_compatible(model: SiameseActorCritic, scene_name: str, feature_dim: in
 @torch.no_grad()
 def run_episodes(
     model: SiameseActorCritic,
-    head: int,
+    head: int | np.ndarray,
     features: np.ndarray,
     graph: np.ndarray,
     targets: Sequence[int],
@@ -74,7 +74,9 @@ def run_episodes(
     memo_max_rows: int = 20_000_000,
     trace: list | None = None,
 ) -> EpisodeBatch:
-    """Run one episode per (targets[e], starts[e]) pair, all at once, with scene head ``head``.
+    """Run one episode per (targets[e], starts[e]) pair, all at once, with scene head ``head`` (or,
+    for several scenes stepping together as one graph, ``head[s]``: the head of state ``s``'s
+    scene; see :func:`run_scene_episodes`).
 
     The policy is a fixed function of (4-state history, target). A history is its oldest state
     ``h0`` and three transition codes ``c_k`` (0: the agent stayed — reset padding or a blocked
@@ -94,11 +96,34 @@ def run_episodes(
     g = np.asarray(graph, dtype=np.int64)
     succ = torch.from_numpy(np.where(g < 0, np.arange(n)[:, None], g))
     tables = model.tables(torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32)))
-    head_mod = model.heads[head]
+    if np.ndim(head) == 0:
+        head_mod = model.heads[int(head)]
+
+        def head_logits(z: torch.Tensor, tgt: torch.Tensor) -> torch.Tensor:
+            return head_mod(z)[0]
+    else:
+        state_head = torch.as_tensor(np.asarray(head, dtype=np.int64))
+        if state_head.shape != (n,):
+            raise ValueError(f"head: one scene head per state expected, shape ({n},), got {tuple(state_head.shape)}")
+        num_heads = len(model.heads)
+
+        def head_logits(z: torch.Tensor, tgt: torch.Tensor) -> torch.Tensor:
+            # Rows grouped by their target's scene (a stable sort: rows already grouped stay put),
+            # each group through its head, then back in the rows' order.
+            rows_head = state_head[tgt]
+            order = torch.argsort(rows_head, stable=True)
+            sizes = torch.bincount(rows_head, minlength=num_heads).tolist()
+            groups, at = [], 0
+            for h, size in enumerate(sizes):
+                if size:
+                    groups.append((h, slice(at, at + size)))
+                    at += size
+            logits = torch.empty(z.shape[0], NUM_ACTIONS, dtype=z.dtype)
+            logits[order] = model.heads_forward(z[order], groups)[0]
+            return logits
 
     def policy(hist: torch.Tensor, tgt: torch.Tensor) -> torch.Tensor:
-        logits, _ = head_mod(model.trunk(tables, hist, tgt))
-        return torch.softmax(logits, dim=-1)
+        return torch.softmax(head_logits(model.trunk(tables, hist, tgt), tgt), dim=-1)
 
     uniq_targets, tidx_np = np.unique(targets_np, return_inverse=True)
     targets_t = torch.from_numpy(targets_np)
@@ -140,8 +165,7 @@ def run_episodes(
                     half_table[hnew] = model.trunk_state(tables, hist[first][hfirst])
                     half_known[hnew] = True
                 z = model.trunk_combine(tables, half_table[hmiss], tgt[first])
-                logits, _ = head_mod(z)
-                probs_table[miss] = torch.softmax(logits, dim=-1)
+                probs_table[miss] = torch.softmax(head_logits(z, tgt[first]), dim=-1)
                 known[miss] = True
             probs = probs_table[row]
         elif n ** 4 * len(uniq_targets) < 2**62:  # agents sharing a (history, target) key this step
@@ -170,6 +194,49 @@ def run_episodes(
         target=targets_np, start=starts_t.numpy(), steps=steps.numpy(), success=success.numpy(),
         final_state=state.numpy(), collisions=collisions.numpy(),
     )
+
+
+@dataclass(frozen=True)
+class SceneEpisodes:
+    """One scene's share of :func:`run_scene_episodes`: its head, features (N, D), graph (N, 4)
+    and episodes (local state ids)."""
+
+    head: int
+    features: np.ndarray
+    graph: np.ndarray
+    targets: np.ndarray
+    starts: np.ndarray
+
+
+def run_scene_episodes(model: SiameseActorCritic, scenes: Sequence[SceneEpisodes], *, max_steps: int,
+                       generator: torch.Generator, memo_max_rows: int = 0) -> list[EpisodeBatch]:
+    """:func:`run_episodes` for several scenes at once: their graphs side by side as one graph of
+    disjoint parts (scene ``i``'s states shifted by the states before it), each state carrying
+    its scene's head, so every scene's episodes step in one batch. For short episodes over small
+    batches (the training monitor) the per-step cost is mostly fixed overhead, so one loop over
+    all scenes costs little more than one scene's. Results come back per scene, in local ids. The
+    draws are shared, so a scene's numbers are not those of its own :func:`run_episodes` call;
+    with one scene they are."""
+    if not scenes:
+        return []
+    sizes = [sc.graph.shape[0] for sc in scenes]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    graph = np.concatenate([np.where(np.asarray(sc.graph) < 0, -1, np.asarray(sc.graph, np.int64) + off)
+                            for sc, off in zip(scenes, offsets)])
+    features = np.concatenate([np.asarray(sc.features, np.float32) for sc in scenes])
+    heads = np.concatenate([np.full(n, sc.head, np.int64) for sc, n in zip(scenes, sizes)])
+    targets = np.concatenate([np.asarray(sc.targets, np.int64) + off for sc, off in zip(scenes, offsets)])
+    starts = np.concatenate([np.asarray(sc.starts, np.int64) + off for sc, off in zip(scenes, offsets)])
+    both = run_episodes(model, heads, features, graph, targets, starts, max_steps=max_steps, generator=generator,
+                        memo_max_rows=memo_max_rows)
+    out, at = [], 0
+    for sc, off in zip(scenes, offsets):
+        e = slice(at, at + len(sc.targets))
+        at = e.stop
+        out.append(EpisodeBatch(target=both.target[e] - off, start=both.start[e] - off, steps=both.steps[e],
+                                success=both.success[e], final_state=both.final_state[e] - off,
+                                collisions=both.collisions[e]))
+    return out
 
 
 def random_walk_episodes(graph: np.ndarray, targets: np.ndarray, starts: np.ndarray, max_steps: int,

@@ -3,8 +3,8 @@
 This is the measure behind time-to-quality and the evaluation-vs-training-time curves. A probe
 holds, per scene, a fixed list of (target, start) episodes and their shortest distances; calling
 it runs the network's stochastic policy on all of them with the batched evaluator
-(:func:`pipeline.nav.evaluation.run_episodes`, a fresh generator of a fixed seed each call, so two
-calls on equal weights give equal numbers) and returns per scene:
+(:func:`pipeline.nav.evaluation.run_scene_episodes`: every scene's episodes step together, with a
+fresh generator of a fixed seed each call, so two calls on equal weights give equal numbers) and returns per scene:
 
 - ``length``: mean episode length, a failure counted at the probe's cap (as the study counts);
 - ``shortest``: mean shortest-path length of the same episodes;
@@ -27,7 +27,7 @@ from pipeline.common.seeding import derive_seed
 from pipeline.nav.algorithms.bc import optimal_action_rate
 from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
-from pipeline.nav.evaluation import EpisodeBatch, random_walk_episodes, run_episodes
+from pipeline.nav.evaluation import EpisodeBatch, SceneEpisodes, random_walk_episodes, run_scene_episodes
 from pipeline.nav.model import SiameseActorCritic
 
 
@@ -75,14 +75,12 @@ class QualityProbe:
     def __call__(self, model: SiameseActorCritic) -> dict[str, dict[str, float]]:
         was_training = model.training
         model.eval()
-        out: dict[str, dict[str, float]] = {}
         gen = torch.Generator().manual_seed(self.seed)
-        for sc in self.scenes:
-            out[sc.name] = _measures(sc, run_episodes(model, sc.head, sc.features, sc.graph, sc.targets, sc.starts,
-                                                      max_steps=self.max_steps, generator=gen,
-                                                      memo_max_rows=self.memo_max_rows))
+        batches = run_scene_episodes(model, [SceneEpisodes(sc.head, sc.features, sc.graph, sc.targets, sc.starts)
+                                             for sc in self.scenes],
+                                     max_steps=self.max_steps, generator=gen, memo_max_rows=self.memo_max_rows)
         model.train(was_training)
-        return out
+        return {sc.name: _measures(sc, res) for sc, res in zip(self.scenes, batches)}
 
     def random_walk(self) -> dict[str, dict[str, float]]:
         """The same measures for a uniformly random walk on the same episodes and cap: the level a

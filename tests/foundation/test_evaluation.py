@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from pipeline.nav.evaluation import check_compatible, run_episodes, run_episodes_loop
+from pipeline.nav.evaluation import SceneEpisodes, check_compatible, run_episodes, run_episodes_loop, run_scene_episodes
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.scenes.sources.grid import make_grid_scene
 
@@ -114,3 +114,50 @@ def test_the_evaluator_steps_as_the_training_environment_does(setup):
         assert (steps, state) == (int(ref.steps[0]), int(ref.final_state[0])), (t, s)
         compared += 1
     assert compared >= 3
+
+
+def _rigged_heads(feature_dim: int, num_heads: int) -> SiameseActorCritic:
+    """A network whose heads each prefer another action overwhelmingly, so every head walks its own
+    deterministic path whatever the random draws: a row sent through the wrong head, or a state
+    shifted into the wrong scene, changes the episode."""
+    model = SiameseActorCritic(feature_dim, [f"s{i}" for i in range(num_heads)], hidden=16,
+                               generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        for i, head in enumerate(model.heads):
+            head.policy.weight.zero_()
+            head.policy.bias.fill_(-50.0)
+            head.policy.bias[i % 4] = 50.0
+    return model
+
+
+def test_scenes_stepping_together_walk_as_they_walk_alone():
+    # Three scenes of different sizes, heads 2, 0, 1 (not in order), episodes of different lengths
+    # and a cap some of them hit: one batch gives each scene the records of its own run.
+    scenes = [make_grid_scene(w, h, obstacle_fraction=0.1, seed=k) for k, (w, h) in enumerate([(5, 4), (3, 3), (6, 2)])]
+    model = _rigged_heads(8, 3)
+    rng = np.random.default_rng(5)
+    parts = []
+    for sc, head in zip(scenes, (2, 0, 1)):
+        n = sc.num_states
+        feats = rng.standard_normal((n, 8)).astype(np.float32)
+        tg, st = rng.integers(n, size=7), rng.integers(n, size=7)
+        parts.append(SceneEpisodes(head, feats, sc.graph, tg, st))
+    together = run_scene_episodes(model, parts, max_steps=40, generator=torch.Generator().manual_seed(0))
+    for part, got in zip(parts, together):
+        alone = run_episodes(model, part.head, part.features, part.graph, part.targets, part.starts, max_steps=40,
+                             generator=torch.Generator().manual_seed(1), memo_max_rows=0)
+        for field in ("target", "start", "steps", "success", "final_state", "collisions"):
+            assert getattr(got, field).tolist() == getattr(alone, field).tolist(), field
+    assert any(r.success.any() for r in together) and any((~r.success).any() for r in together)
+
+
+def test_one_scene_together_is_its_own_run_draw_for_draw(setup):
+    # Stochastic policy: the same generator gives the same draws, so the records are identical.
+    scene, feats, model = setup
+    rng = np.random.default_rng(2)
+    tg, st = np.repeat(rng.integers(scene.num_states, size=4), 5), rng.integers(scene.num_states, size=20)
+    [got] = run_scene_episodes(model, [SceneEpisodes(1, feats, scene.graph, tg, st)], max_steps=200,
+                               generator=torch.Generator().manual_seed(4))
+    alone = run_episodes(model, 1, feats, scene.graph, tg, st, max_steps=200, generator=torch.Generator().manual_seed(4),
+                         memo_max_rows=0)
+    assert got.steps.tolist() == alone.steps.tolist() and got.final_state.tolist() == alone.final_state.tolist()
