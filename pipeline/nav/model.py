@@ -38,6 +38,16 @@ from typing import Any, Sequence
 import torch
 from torch import nn
 
+# Reproducible float32 matmuls. MKL (PyTorch's BLAS on x86) may otherwise take another summation
+# order in some runs of the same code on the same machine: a DRL unit trained while another
+# training process shared the 2 cores began with loss 0.06360 where about 20 other runs gave
+# 0.06331, and one unit of A2C turned that into another network (training-target ratio 5.7
+# against 10.6). ``MKL_CBWR=AUTO`` is MKL's conditional numerical reproducibility on the CPU's own
+# code path; MKL reads it at its first call, so it is set when the network's module is imported,
+# before any of its matmuls (a value already in the environment is kept). Measured at no cost in
+# speed: 30 DRL updates took 23.5-24.6 s with it and 25.6-26.8 s without.
+os.environ.setdefault("MKL_CBWR", "AUTO")
+
 NUM_ACTIONS = 4
 HISTORY = 4
 

@@ -78,3 +78,25 @@ def test_bfloat16_precision_is_close_to_float32_and_keeps_float32_weights():
             cos = float(torch.nn.functional.cosine_similarity(g16[k].flatten(), g32[k].flatten(), dim=0))
             assert cos > 0.99, (trunk, k, cos)
     assert all(p.dtype == torch.float32 for p in model.parameters())
+
+
+def test_importing_the_network_turns_on_mkls_reproducible_mode_before_its_first_matmul():
+    """MKL reads MKL_CBWR at its first call; the network's module sets it on import (after torch is
+    imported, before any matmul), so the trainer's matmuls take one summation order in every run."""
+    import os
+    import subprocess
+    import sys
+
+    probe = (
+        "import ctypes, os, torch\n"
+        "lib = ctypes.CDLL(os.path.join(os.path.dirname(torch.__file__), 'lib', 'libtorch_cpu.so'))\n"
+        "get = getattr(lib, 'mkl_serv_cbwr_get', None)\n"
+        "import pipeline.nav.model\n"
+        "a = torch.randn(64, 64); a @ a\n"
+        "print(os.environ.get('MKL_CBWR'), get(ctypes.c_int(1)) if get and torch.backends.mkl.is_available() else 'n/a')\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MKL_CBWR"}
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.split()
+    assert out[0] == "AUTO"
+    if out[1] != "n/a":  # a PyTorch built with MKL: its branch is 2 (MKL_CBWR_AUTO), not 1 (off)
+        assert out[1] == "2", out
