@@ -1,15 +1,18 @@
 """What DVC's rewrite of dvc.lock costs a whole run, and what splitting the lock would save.
 
-    PYTHONPATH=. python benchmarks/lock_bench.py [--lock dvc.lock --rounds 3]
+    PYTHONPATH=. python benchmarks/lock_bench.py [--lock dvc.lock --lock usv/dvc.lock --rounds 3]
 
 After every stage it runs, DVC rewrites the lock file that holds the stage's entry: a round-trip
 (comment- and order-preserving) YAML load and dump of the whole file (``dvc.utils.serialize.
 modify_yaml``), whose cost grows with the file. A repository keeps one lock per ``dvc.yaml``, so
 splitting the stages over several ``dvc.yaml`` files splits the lock too. This times that same
-call, side by side in one process, on the committed lock's entries grouped three ways:
+call, side by side in one process, on the committed locks' entries (all of them together) grouped
+three ways:
 
-- ``one lock``: as committed (every stage in the root dvc.yaml);
-- ``per study``: the USV stages (``usv_*``) in a lock of their own, the navigation stages in another;
+- ``one lock``: every stage in the root dvc.yaml (as it was until 2026-12-20);
+- ``per study``: the USV stages (``usv_*``) in a lock of their own, the navigation stages in
+  another (as committed now: usv/dvc.yaml holds every USV stage but the report, which stays in the
+  root so that a plain ``dvc repro`` runs the study; it is counted with the USV stages here);
 - ``per stage family``: one lock per stage name before ``@`` (train, evaluate, usv_train, ...).
 
 For each grouping it prints the median seconds of one rewrite of each file and the rewrite time a
@@ -49,13 +52,18 @@ def rewrite_seconds(path: Path, rounds: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--lock", type=Path, default=Path("dvc.lock"))
+    ap.add_argument("--lock", type=Path, action="append", help="a lock file (repeatable; default: every lock)")
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
-    lock = load_yaml(str(args.lock))
-    stages = lock["stages"]
-    print(f"{args.lock}: {args.lock.stat().st_size / 1e3:.0f} KB, {len(stages)} stage entries; "
-          f"median of {args.rounds} rewrites each\n")
+    from pipeline.lockfile import LOCKS
+
+    locks = args.lock or [p for p in LOCKS if p.is_file()]
+    stages: dict = {}
+    for path in locks:
+        lock = load_yaml(str(path))
+        stages.update(lock["stages"])
+    print(f"{', '.join(map(str, locks))}: {sum(p.stat().st_size for p in locks) / 1e3:.0f} KB, {len(stages)} stage "
+          f"entries; median of {args.rounds} rewrites each\n")
     print(f"{'grouping':18s} {'files':>5s} {'largest file':>13s} {'one rewrite (s)':>22s} {'per whole run':>14s} {'vs one lock':>11s}")
     base = None
     with tempfile.TemporaryDirectory() as tmp:

@@ -13,11 +13,11 @@
    so the stages of one wave are independent of each other;
 3. submits each wave's stages as submitit jobs (SLURM on a cluster, its local executor here), at
    most ``--jobs`` at a time. Each job runs ``dvc repro <stage>`` in its own git worktree of the
-   current commit plus the working tree's changes (params.yaml, dvc.lock, edited code), with the
+   current commit plus the working tree's changes (params.yaml, the locks, edited code), with the
    main workspace's DVC cache as its cache: upstream stages of earlier waves are restored from the
    run-cache ("is cached"), the stage itself runs and enters the run-cache;
 4. finally runs a plain ``dvc repro`` in the main workspace, which restores every stage from the
-   run-cache and writes ``dvc.lock``.
+   run-cache and writes the locks (``dvc.lock``, ``usv/dvc.lock``).
 
 On a cluster the worktrees (``--workdir``, by default a folder beside the repository) and the DVC
 cache must be on a filesystem every node sees. Stages whose outputs DVC cannot put in the run-cache
@@ -89,8 +89,12 @@ def _reachable(edges: Mapping[str, Iterable[str]], start: Iterable[str]) -> set[
 
 def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) -> set[str]:
     """``targets`` and every stage they read from, transitively (what ``dvc repro TARGETS`` runs);
-    an unknown stage name is one :class:`LaunchError` listing a few valid ones."""
-    targets = list(targets)
+    an unknown stage name is one :class:`LaunchError` listing a few valid ones. A stage of another
+    dvc.yaml may be named without its file (``usv_train@...`` for ``usv/dvc.yaml:usv_train@...``)."""
+    by_name: dict[str, list[str]] = {}
+    for s in upstream:
+        by_name.setdefault(s.rsplit(":", 1)[-1], []).append(s)
+    targets = [t if t in upstream or len(by_name.get(t, ())) != 1 else by_name[t][0] for t in targets]
     unknown = [t for t in targets if t not in upstream]
     if unknown:
         valid = sorted(upstream)
@@ -137,9 +141,11 @@ def _git(cwd: Path, *args: str) -> str:
 
 def working_changes(repo: Path) -> list[str]:
     """Files of the working tree that a worktree of HEAD lacks or holds differently: modified
-    tracked files and untracked, not ignored ones; ``dvc.lock`` and ``params.yaml`` always."""
+    tracked files and untracked, not ignored ones; the lock files and ``params.yaml`` always."""
+    from pipeline.lockfile import LOCKS
+
     names = set(_git(repo, "ls-files", "-m", "-o", "--exclude-standard", "-z").split("\0")) - {""}
-    names |= {n for n in ("dvc.lock", "params.yaml") if (repo / n).exists()}
+    names |= {n for n in (*map(str, LOCKS), "params.yaml") if (repo / n).exists()}
     return sorted(n for n in names if (repo / n).is_file())
 
 
@@ -167,7 +173,9 @@ def run_stage(worktree: str, stage: str, threads: int) -> dict:
     env = dict(os.environ, PIPELINE_THREADS=str(threads), PYGLET_HEADLESS="true")
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     t0 = time.perf_counter()
-    if (Path(worktree) / "dvc.lock").is_file():  # nothing to restore without one (a first run)
+    from pipeline.lockfile import LOCKS
+
+    if any((Path(worktree) / lock).is_file() for lock in LOCKS):  # nothing to restore without one (a first run)
         subprocess.run([sys.executable, "-m", "dvc", "checkout", "--quiet"], cwd=worktree, env=env,
                        capture_output=True)
     proc = subprocess.run([sys.executable, "-m", "dvc", "repro", stage], cwd=worktree, env=env,

@@ -1,15 +1,15 @@
 """Repair a ``dvc.lock`` cut short by an interrupted ``dvc repro``.
 
-    python -m pipeline.lockfile          # `make repro` runs it before `dvc repro`
+    python -m pipeline.lockfile          # `make repro` runs it before `dvc repro`: every lock in LOCKS
 
 DVC rewrites the whole ``dvc.lock`` in place after every stage (it opens the file for writing,
 which empties it, then writes it out). A ``dvc repro`` killed in that window (SIGKILL, power loss,
 a preempted job) leaves the file cut short, and every later DVC command stops with
 ``'./dvc.lock' validation failed``. The records of the stages before the cut are intact: this
 keeps every whole stage entry before it, drops the entry that was cut (and any after it), and
-writes the result atomically. The broken file is kept as ``.dvc/tmp/dvc.lock.broken``. The next
-``dvc repro`` restores the dropped stages from DVC's run-cache without rerunning them (those with
-plain uncached outputs, the report stages, run again).
+writes the result atomically. The broken file is kept in ``.dvc/tmp/`` (``dvc.lock.broken``,
+``usv-dvc.lock.broken``). The next ``dvc repro`` restores the dropped stages from DVC's run-cache
+without rerunning them (those with plain uncached outputs, the report stages, run again).
 
 A lock that DVC reads is left as it is; so is a missing one.
 """
@@ -24,6 +24,11 @@ from pathlib import Path
 from pipeline.common.io import write_text
 
 _STAGE = re.compile(r"^  [^\s#][^:]*:\s*$")  # a stage's first line under `stages:`
+
+PIPELINES = (Path("dvc.yaml"), Path("usv/dvc.yaml"))
+"""the repository's stage files: the root's (the navigation study, and the USV report) and the USV
+study's; DVC keeps one lock beside each and rewrites it whole after every stage of that file"""
+LOCKS = tuple(p.with_suffix(".lock") for p in PIPELINES)
 
 
 def problem(text: str) -> str | None:
@@ -60,7 +65,10 @@ def repair(path: Path, backup: Path | None = None) -> str | None:
     names = [lines[i].strip().rstrip(":") for i in starts]
     # the entry a kill cut is the last one written: try without it, then without the one before...
     kept = next((k for k in range(len(starts) - 1, 0, -1) if problem("".join(lines[: starts[k]])) is None), 0)
-    backup = backup or path.parent / ".dvc" / "tmp" / f"{path.name}.broken"
+    if backup is None:
+        root = next((d for d in (path.parent.resolve(), *path.parent.resolve().parents) if (d / ".dvc").is_dir()),
+                    path.parent.resolve())
+        backup = root / ".dvc" / "tmp" / (str(path.resolve().relative_to(root)).replace("/", "-") + ".broken")
     backup.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(path, backup)
     dropped = names[kept:]
@@ -75,11 +83,13 @@ def repair(path: Path, backup: Path | None = None) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--lock", type=Path, default=Path("dvc.lock"))
+    parser.add_argument("--lock", type=Path, action="append",
+                        help=f"a lock file to repair (repeatable; default: {', '.join(map(str, LOCKS))})")
     args = parser.parse_args(argv)
-    note = repair(args.lock)
-    if note:
-        print(note)
+    for lock in args.lock or LOCKS:
+        note = repair(lock)
+        if note:
+            print(note)
     return 0
 
 

@@ -22,6 +22,9 @@ import numpy as np
 import pytest
 
 from pipeline.config import ROOT, write_params
+from pipeline.lockfile import LOCKS
+
+LOCK_FILES = {str(lock) for lock in LOCKS}
 
 pytestmark = pytest.mark.slow
 
@@ -31,9 +34,9 @@ def _copy_repo(dst: Path) -> None:
                            capture_output=True, text=True).stdout.split()
     for rel in files:
         src = ROOT / rel
-        # the canonical run's results (and its dvc.lock, 136 stages of the default params) are not
-        # the smoke run's; DVC also rewrites the whole lock after every stage, ~7 s for that one
-        if not src.is_file() or rel == "dvc.lock" or \
+        # the canonical run's results (and its locks, 130 stages of the default params) are not
+        # the smoke run's; DVC also rewrites the whole lock after every stage, seconds for those
+        if not src.is_file() or rel in LOCK_FILES or \
                 rel.startswith(("data/", "models/nav/", "reports/", "evaluations/")) and not rel.endswith("README.md"):
             continue
         (dst / rel).parent.mkdir(parents=True, exist_ok=True)

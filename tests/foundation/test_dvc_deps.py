@@ -10,8 +10,19 @@ from pathlib import Path
 import yaml
 
 from pipeline.common.imports import import_closure
+from pipeline.lockfile import PIPELINES
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def _stages() -> dict:
+    """Every stage definition of every dvc.yaml, by name (names are unique across the files)."""
+    out: dict = {}
+    for path in PIPELINES:
+        stages = yaml.safe_load((ROOT / path).read_text())["stages"]
+        assert not set(stages) & set(out), f"{path}: stage names also defined elsewhere: {set(stages) & set(out)}"
+        out.update(stages)
+    return out
 
 
 def _covered(path: str, deps: list[str]) -> bool:
@@ -19,7 +30,7 @@ def _covered(path: str, deps: list[str]) -> bool:
 
 
 def test_every_stage_depends_on_its_import_closure():
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    stages = _stages()
     missing = {}
     for name, st in stages.items():
         body = st.get("do", st)
@@ -42,7 +53,7 @@ def test_closure_follows_function_level_imports():
 def test_no_stage_depends_on_code_it_does_not_import():
     """The other direction: a listed module the stage never imports reruns it for nothing (an edit
     of the A2C trainer would rerun every evaluation)."""
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    stages = _stages()
     extra = {}
     for name, st in stages.items():
         body = st.get("do", st)
@@ -64,7 +75,7 @@ def test_the_layout_module_names_the_paths_dvc_yaml_names():
 
     from pipeline.common import layout as L
 
-    text = (Path(__file__).resolve().parents[2] / "dvc.yaml").read_text()
+    text = "".join((ROOT / path).read_text() for path in PIPELINES)
     paths = [v for k, v in vars(L).items() if k.isupper() and isinstance(v, Path)]
     paths += [L.scene_file("${item}"), L.split_file("${item.scene}", "${item.seed}"), L.split_dir("${item.seed}"),
               L.split_dir("${item}"), L.expert_file("${item}"), L.dataset_file("${item.scene}", "${item.seed}"),

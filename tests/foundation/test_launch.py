@@ -4,18 +4,20 @@ import pytest
 
 from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, waves
 
-# scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report
+# scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report;
+# the USV stages live in another dvc.yaml, so DVC addresses them by file and name
+DEMOS, TRAIN = "usv/dvc.yaml:usv_demos", "usv/dvc.yaml:usv_train"
 GRAPH = {
     "scenes": [], "splits": ["scenes"], "experts": ["scenes", "splits"], "datasets": ["experts", "splits"],
     "train@a": ["datasets", "scenes"], "train@b": ["datasets"], "evaluate@a": ["train@a", "scenes"],
     "evaluate@b": ["train@b"], "report": ["evaluate@a", "evaluate@b", "train@a", "train@b"],
-    "usv_demos": [], "usv_train": ["usv_demos"],
+    DEMOS: [], TRAIN: [DEMOS],
 }
 
 
 def test_waves_put_every_stage_after_what_it_reads():
     plan = waves(GRAPH, GRAPH)
-    assert plan == [["scenes", "usv_demos"], ["splits", "usv_train"], ["experts"], ["datasets"],
+    assert plan == [["scenes", DEMOS], ["splits", TRAIN], ["experts"], ["datasets"],
                     ["train@a", "train@b"], ["evaluate@a", "evaluate@b"], ["report"]]
     where = {s: i for i, w in enumerate(plan) for s in w}
     assert all(where[u] < where[s] for s, ups in GRAPH.items() for u in ups)
@@ -31,10 +33,12 @@ def test_only_stale_stages_and_their_downstream_run():
 
 def test_targets_keep_only_the_stale_stages_they_need():
     # everything stale; `report` needs the navigation chain and not the USV stages
-    assert needed_for(GRAPH, ["report"]) == set(GRAPH) - {"usv_demos", "usv_train"}
-    assert needed_for(GRAPH, ["evaluate@b", "usv_train"]) == {"scenes", "splits", "experts", "datasets", "train@b",
-                                                               "evaluate@b", "usv_demos", "usv_train"}
-    todo = downstream_closure(GRAPH, ["train@b", "usv_demos"]) & needed_for(GRAPH, ["evaluate@b"])
+    assert needed_for(GRAPH, ["report"]) == set(GRAPH) - {DEMOS, TRAIN}
+    # a stage of the other dvc.yaml is found by its name alone, or by file and name
+    for usv in ("usv_train", TRAIN):
+        assert needed_for(GRAPH, ["evaluate@b", usv]) == {"scenes", "splits", "experts", "datasets", "train@b",
+                                                          "evaluate@b", DEMOS, TRAIN}
+    todo = downstream_closure(GRAPH, ["train@b", DEMOS]) & needed_for(GRAPH, ["evaluate@b"])
     assert todo == {"train@b", "evaluate@b"}
     with pytest.raises(LaunchError, match="stage 'evaluate@c' is not in dvc.yaml; valid: datasets, evaluate@a"):
         needed_for(GRAPH, ["evaluate@c"])

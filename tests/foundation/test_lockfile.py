@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pipeline.lockfile import problem, repair
+from pipeline.lockfile import LOCKS, PIPELINES, main, problem, repair
 
-LOCK = Path(__file__).resolve().parents[2] / "dvc.lock"
+ROOT = Path(__file__).resolve().parents[2]
+LOCK = ROOT / "dvc.lock"
 
 
 def _stages(text: str) -> dict:
@@ -55,3 +56,25 @@ def test_a_lock_cut_before_its_first_stage_is_removed(tmp_path):
     lock.write_text("schema: '2.0'\nstag")
     note = repair(lock, backup=tmp_path / "broken")
     assert note and "kept 0" in note and not lock.exists() and (tmp_path / "broken").exists()
+
+
+def test_the_lock_list_is_every_stage_file_of_the_repository():
+    found = sorted(p.relative_to(ROOT) for p in ROOT.glob("**/dvc.yaml")
+                   if not any(part.startswith(".") or part in ("node_modules",) for part in p.relative_to(ROOT).parts))
+    assert found == sorted(PIPELINES)
+    assert [str(lock) for lock in LOCKS] == ["dvc.lock", "usv/dvc.lock"]
+
+
+def test_every_lock_is_repaired_by_default_each_with_its_own_backup(tmp_path, monkeypatch):
+    (tmp_path / ".dvc" / "tmp").mkdir(parents=True)
+    (tmp_path / "usv").mkdir()
+    whole = LOCK.read_text()
+    cut = whole.index("\n    - path:", len(whole) // 2) + len("\n    - p")
+    (tmp_path / "dvc.lock").write_text(whole)  # DVC reads it: left alone
+    (tmp_path / "usv" / "dvc.lock").write_text(whole[:cut])
+    monkeypatch.chdir(tmp_path)
+    assert main([]) == 0
+    assert (tmp_path / "dvc.lock").read_text() == whole
+    assert problem((tmp_path / "usv" / "dvc.lock").read_text()) is None
+    assert (tmp_path / ".dvc" / "tmp" / "usv-dvc.lock.broken").read_text() == whole[:cut]
+    assert not (tmp_path / "usv" / ".dvc").exists()

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from pipeline.config import ROOT
+from pipeline.lockfile import LOCKS, PIPELINES
 
 
 def _uncached_outputs() -> list[str]:
@@ -44,19 +45,22 @@ def test_every_uncached_output_is_tracked_by_git():
                if p not in files and not any(t.startswith(p.rstrip("/") + "/") for t in tracked)]
     assert not missing, (f"{len(missing)} outputs declared `cache: false` in dvc.yaml are not in git, e.g. "
                          f"{missing[:5]}; rerun the default pipeline and commit them with dvc.lock")
-    assert "dvc.lock" in files
+    assert all(str(lock) in files for lock in LOCKS)
 
 
-def test_every_lock_entry_is_a_stage_of_dvc_yaml():
-    """DVC leaves the entry of a renamed or removed stage in dvc.lock; each one is a record of
+def test_every_lock_entry_is_a_stage_of_its_dvc_yaml():
+    """DVC leaves the entry of a renamed or removed stage in its lock; each one is a record of
     nothing that every later `dvc repro` rewrites (the lock is rewritten after every stage)."""
     from dvc.repo import Repo
 
     with Repo(str(ROOT)) as repo:
         names = {s.addressing for s in repo.index.stages}
-    lock = yaml.safe_load((ROOT / "dvc.lock").read_text())["stages"]
-    stale = sorted(set(lock) - names)
-    assert not stale, f"dvc.lock holds {len(stale)} entries for stages dvc.yaml no longer has, e.g. {stale[:5]}"
+    stale = []
+    for pipeline, lock in zip(PIPELINES, LOCKS):
+        prefix = "" if str(pipeline) == "dvc.yaml" else f"{pipeline}:"  # DVC's address of a stage elsewhere
+        entries = yaml.safe_load((ROOT / lock).read_text())["stages"]
+        stale += sorted(f"{lock}: {name}" for name in entries if prefix + name not in names)
+    assert not stale, f"{len(stale)} lock entries for stages their dvc.yaml no longer has, e.g. {stale[:5]}"
 
 
 def test_no_cached_output_is_tracked_by_git():
