@@ -87,10 +87,10 @@ def _reachable(edges: Mapping[str, Iterable[str]], start: Iterable[str]) -> set[
     return seen
 
 
-def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) -> set[str]:
-    """``targets`` and every stage they read from, transitively (what ``dvc repro TARGETS`` runs);
-    an unknown stage name is one :class:`LaunchError` listing a few valid ones. A stage of another
-    dvc.yaml may be named without its file (``usv_train@...`` for ``usv/dvc.yaml:usv_train@...``)."""
+def resolve_targets(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) -> list[str]:
+    """``targets`` as the graph's addresses: a stage of another dvc.yaml may be named without its
+    file (``usv_train@...`` for ``usv/dvc.yaml:usv_train@...``), which `dvc repro` at the root would
+    not find; an unknown stage name is one :class:`LaunchError` listing a few valid ones."""
     by_name: dict[str, list[str]] = {}
     for s in upstream:
         by_name.setdefault(s.rsplit(":", 1)[-1], []).append(s)
@@ -100,7 +100,13 @@ def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) ->
         valid = sorted(upstream)
         raise LaunchError(f"stage {unknown[0]!r} is not in dvc.yaml; valid: {', '.join(valid[:8])}"
                           + (f" ... ({len(valid)} stages; `dvc stage list`)" if len(valid) > 8 else ""))
-    return _reachable(upstream, targets)
+    return targets
+
+
+def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) -> set[str]:
+    """``targets`` (:func:`resolve_targets`) and every stage they read from, transitively (what
+    ``dvc repro TARGETS`` runs)."""
+    return _reachable(upstream, resolve_targets(upstream, targets))
 
 
 def stage_graph(repo: Path) -> dict[str, list[str]]:
@@ -218,6 +224,7 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
     if not (repo / "dvc.yaml").is_file():
         raise LaunchError(f"{repo}: no dvc.yaml; run the launcher from the repository root")
     graph = stage_graph(repo)
+    targets = resolve_targets(graph, targets)  # the final `dvc repro` needs the addresses too
     todo = downstream_closure(graph, stale_stages(repo))
     if targets:
         todo &= needed_for(graph, targets)

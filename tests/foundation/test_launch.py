@@ -2,7 +2,7 @@
 
 import pytest
 
-from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, waves
+from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, waves
 
 # scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report;
 # the USV stages live in another dvc.yaml, so DVC addresses them by file and name
@@ -42,6 +42,15 @@ def test_targets_keep_only_the_stale_stages_they_need():
     assert todo == {"train@b", "evaluate@b"}
     with pytest.raises(LaunchError, match="stage 'evaluate@c' is not in dvc.yaml; valid: datasets, evaluate@a"):
         needed_for(GRAPH, ["evaluate@c"])
+
+
+def test_targets_are_resolved_to_addresses_for_the_final_repro():
+    # `dvc repro usv_train` at the root does not find a stage of usv/dvc.yaml (the final repro of a
+    # launch with bare USV names failed so, after its jobs had run); the address does
+    assert resolve_targets(GRAPH, ["usv_train", "report", TRAIN]) == [TRAIN, "report", TRAIN]
+    assert resolve_targets(GRAPH, []) == []
+    with pytest.raises(LaunchError, match="stage 'usv_evaluate' is not in dvc.yaml"):
+        resolve_targets(GRAPH, ["usv_evaluate"])
 
 
 def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
