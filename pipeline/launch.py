@@ -227,7 +227,7 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
     targets = resolve_targets(graph, targets)  # the final `dvc repro` needs the addresses too
     todo = downstream_closure(graph, stale_stages(repo))
     if targets:
-        todo &= needed_for(graph, targets)
+        todo &= _reachable(graph, targets)  # needed_for, on the targets resolved once above
     plan = waves(graph, todo)
     log(f"{len(todo)} stages to run in {len(plan)} waves: " + "; ".join(f"{i}: {len(w)}" for i, w in enumerate(plan)))
     if dry_run:
