@@ -11,10 +11,12 @@
    everything downstream of them;
 2. layers them into waves: a stage's wave is one more than the latest wave of a stage it depends on,
    so the stages of one wave are independent of each other;
-3. submits each wave's stages as submitit jobs (SLURM on a cluster, its local executor here), at
-   most ``--jobs`` at a time. Each job runs ``dvc repro <stage>`` in its own git worktree of the
-   current commit plus the working tree's changes (params.yaml, the locks, edited code), with the
-   main workspace's DVC cache as its cache: upstream stages of earlier waves are restored from the
+3. submits the stages as submitit jobs (SLURM on a cluster, its local executor here), at most
+   ``--jobs`` at a time, each as soon as a slot is free and the stages it reads from have ended
+   (:func:`run_pool`: a slow stage does not hold the other slots idle until its wave ends). Each
+   job runs ``dvc repro <stage>`` in its slot's git worktree of the current commit plus the
+   working tree's changes (params.yaml, the locks, edited code), with the main workspace's DVC
+   cache as its cache: the upstream stages that ran as earlier jobs are restored from the
    run-cache ("is cached"), the stage itself runs and enters the run-cache;
 4. finally runs a plain ``dvc repro`` in the main workspace, which restores every stage from the
    run-cache and writes the locks (``dvc.lock``, ``usv/dvc.lock``).
@@ -65,6 +67,53 @@ def waves(upstream: Mapping[str, Iterable[str]], todo: Iterable[str]) -> list[li
     for s, d in depth.items():
         out[d].append(s)
     return [sorted(w) for w in out]
+
+
+def run_pool(upstream: Mapping[str, Iterable[str]], plan: Sequence[Sequence[str]], jobs: int, submit, finished, *,
+             poll_s: float = 1.0, sleep=time.sleep) -> list:
+    """Run the stages of ``plan`` (:func:`waves`) on ``jobs`` slots, starting a stage as soon as a
+    slot is free and every stage of the plan it reads from has finished (not when its whole wave
+    has): one slow stage no longer holds the other slots idle until it ends. Ready stages start in
+    plan order (earlier waves first). ``submit(stage, slot)`` starts a job (an object with
+    ``done()``); ``finished(stage, slot, job)`` collects it and returns its result, or raises, in
+    which case the jobs still running are cancelled (where they can be) and the error propagates.
+    Returns the results in the order the jobs finished."""
+    order = [s for w in plan for s in w]
+    todo = set(order)
+    needs = {s: {u for u in upstream.get(s, ()) if u in todo} for s in order}
+    done: set[str] = set()
+    pending = list(order)
+    running: dict[int, tuple[str, object]] = {}
+    results: list = []
+    try:
+        while pending or running:
+            free = [k for k in range(jobs) if k not in running]
+            for stage in [s for s in pending if needs[s] <= done]:
+                if not free:
+                    break
+                slot = free.pop(0)
+                pending.remove(stage)
+                running[slot] = (stage, submit(stage, slot))
+            if not running:
+                raise LaunchError(f"stages {', '.join(pending[:3])} wait on stages that never run")
+            ended = [k for k, (_, job) in running.items() if job.done()]
+            if not ended:
+                sleep(poll_s)
+                continue
+            for k in ended:
+                stage, job = running.pop(k)
+                results.append(finished(stage, k, job))
+                done.add(stage)
+    except BaseException:
+        for _, job in running.values():
+            cancel = getattr(job, "cancel", None)
+            if cancel is not None:
+                try:
+                    cancel()
+                except Exception:  # already ended, or an executor that cannot cancel
+                    pass
+        raise
+    return results
 
 
 def downstream_closure(upstream: Mapping[str, Iterable[str]], stale: Iterable[str]) -> set[str]:
@@ -213,7 +262,7 @@ def make_executor(cluster: str, folder: Path, *, jobs: int, threads: int, timeou
 def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, threads: int | None = None,
            timeout_min: int = 240, partition: str | None = None, extra: Sequence[str] = (),
            dry_run: bool = False, targets: Sequence[str] = (), log=print) -> dict:
-    """Run the stale stages wave by wave as jobs, then a final ``dvc repro`` in ``repo``; returns
+    """Run the stale stages as jobs (:func:`run_pool`), then a final ``dvc repro`` in ``repo``; returns
     the waves, each job's result and the final repro's output. With ``targets``, only what those
     stages need, as ``dvc repro TARGETS`` would."""
     repo = repo.resolve()
@@ -245,24 +294,26 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
         cache_dir = Path(r.cache.local_cache_dir).resolve()
     executor = make_executor(cluster, workdir / "submitit", jobs=jobs, threads=threads, timeout_min=timeout_min,
                              partition=partition, extra=extra)
-    results: list[dict] = []
-    for i, wave in enumerate(plan):
-        for b in range(0, len(wave), jobs):
-            batch = wave[b:b + jobs]
-            trees = [prepare_worktree(repo, workdir / f"wt{k}", cache_dir) for k in range(len(batch))]
-            submitted = [executor.submit(run_stage, str(t), s, threads) for t, s in zip(trees, batch)]
-            for job, stage in zip(submitted, batch):
-                try:
-                    res = job.result()
-                except Exception as e:  # the job itself died (killed, timed out, node lost)
-                    raise LaunchError(f"job for stage {stage} failed: {str(e).strip().splitlines()[-1][:300]}; "
-                                      f"logs in {workdir / 'submitit'}") from e
-                results.append(res)
-                log(f"wave {i}: {res['stage']} {'ran' if res['ran'] else 'restored'} in {res['seconds']:.1f} s"
-                    + ("" if res["rc"] == 0 else " FAILED"))
-                if res["rc"] != 0:
-                    raise LaunchError(f"stage {res['stage']} failed in {trees[batch.index(res['stage'])]}: "
-                                      + res["tail"].strip().splitlines()[-1])
+    wave_of = {s: i for i, w in enumerate(plan) for s in w}
+
+    def submit(stage: str, slot: int):
+        tree = prepare_worktree(repo, workdir / f"wt{slot}", cache_dir)
+        return executor.submit(run_stage, str(tree), stage, threads)
+
+    def finished(stage: str, slot: int, job) -> dict:
+        try:
+            res = job.result()
+        except Exception as e:  # the job itself died (killed, timed out, node lost)
+            raise LaunchError(f"job for stage {stage} failed: {str(e).strip().splitlines()[-1][:300]}; "
+                              f"logs in {workdir / 'submitit'}") from e
+        log(f"wave {wave_of[stage]}: {stage} {'ran' if res['ran'] else 'restored'} in {res['seconds']:.1f} s"
+            + ("" if res["rc"] == 0 else " FAILED"))
+        if res["rc"] != 0:
+            raise LaunchError(f"stage {stage} failed in {workdir / f'wt{slot}'}: "
+                              + res["tail"].strip().splitlines()[-1])
+        return res
+
+    results = run_pool(graph, plan, jobs, submit, finished, poll_s=1.0 if cluster == "local" else 10.0)
     env = dict(os.environ, PYGLET_HEADLESS="true")
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     final = _dvc(repo, "repro", *targets, env=env)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, waves
+from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, run_pool, waves
 
 # scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report;
 # the USV stages live in another dvc.yaml, so DVC addresses them by file and name
@@ -51,6 +51,89 @@ def test_targets_are_resolved_to_addresses_for_the_final_repro():
     assert resolve_targets(GRAPH, []) == []
     with pytest.raises(LaunchError, match="stage 'usv_evaluate' is not in dvc.yaml"):
         resolve_targets(GRAPH, ["usv_evaluate"])
+
+
+class Clock:
+    """A simulated clock: the pool's sleep advances it, a job is done when its duration has passed."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def sleep(self, s):
+        self.now += s
+
+
+class FakeJob:
+    def __init__(self, clock, seconds, stage):
+        self.clock, self.start, self.end, self.stage, self.cancelled = clock, clock.now, clock.now + seconds, stage, False
+
+    def done(self):
+        return self.clock.now >= self.end
+
+    def cancel(self):
+        self.cancelled = True
+
+
+def _pool(graph, todo, jobs, seconds, fail=()):
+    clock, started, ended = Clock(), {}, {}
+
+    def submit(stage, slot):
+        assert slot not in {j.slot for j in started.values() if j.stage not in ended}, "a slot ran two jobs"
+        job = started[stage] = FakeJob(clock, seconds.get(stage, 1.0), stage)
+        job.slot = slot
+        return job
+
+    def finished(stage, slot, job):
+        ended[stage] = clock.now
+        if stage in fail:
+            raise LaunchError(f"stage {stage} failed")
+        return stage
+
+    results = run_pool(graph, waves(graph, todo), jobs, submit, finished, poll_s=0.5, sleep=clock.sleep)
+    return results, started, ended
+
+
+def test_the_pool_refills_a_slot_as_soon_as_its_job_ends():
+    # two slots, one slow stage beside three quick ones of the same wave: the quick ones follow each
+    # other in the second slot while the slow one runs (a batch of two would wait for the slow one)
+    graph = {"slow": [], "q1": [], "q2": [], "q3": [], "after_q1": ["q1"], "after_slow": ["slow"]}
+    results, started, ended = _pool(graph, graph, 2, {"slow": 10.0})
+    assert sorted(results) == sorted(graph)
+    assert started["q2"].start < ended["slow"] and started["q3"].start < ended["slow"]
+    assert started["after_q1"].start < ended["slow"]  # a stage starts once its own inputs are done
+    assert started["after_slow"].start >= ended["slow"]
+
+
+def test_the_pool_never_starts_a_stage_before_what_it_reads():
+    seconds = {"datasets": 3.0, "train@a": 5.0, DEMOS: 7.0}
+    for jobs in (1, 2, 3, 8):
+        results, started, ended = _pool(GRAPH, GRAPH, jobs, seconds)
+        assert sorted(results) == sorted(GRAPH)
+        for s, ups in GRAPH.items():
+            assert all(started[s].start >= ended[u] for u in ups), (jobs, s)
+        running = [sum(1 for j in started.values() if j.start <= t < ended[j.stage]) for t in
+                   [x / 2 for x in range(60)]]
+        assert max(running) <= jobs
+
+
+def test_a_failed_stage_cancels_the_running_jobs_and_starts_no_more():
+    # wave 0 in plan order: bad and long start; bad fails after 1 s while long (10 s) still runs
+    graph = {"bad": [], "long": [], "other": [], "down": ["bad"]}
+    started = {}
+
+    def submit(stage, slot):
+        started[stage] = FakeJob(clock, {"long": 10.0}.get(stage, 1.0), stage)
+        return started[stage]
+
+    def finished(stage, slot, job):
+        if stage == "bad":
+            raise LaunchError("stage bad failed")
+        return stage
+
+    clock = Clock()
+    with pytest.raises(LaunchError, match="stage bad failed"):
+        run_pool(graph, waves(graph, graph), 2, submit, finished, poll_s=0.5, sleep=clock.sleep)
+    assert sorted(started) == ["bad", "long"] and started["long"].cancelled
 
 
 def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
