@@ -595,6 +595,7 @@ stages:
       - pipeline/usv/expert.py
       - pipeline/usv/policy.py
       - pipeline/usv/report.py
+      - pipeline/usv/stats.py
       - data/params_checked
       - data/usv/evaluation.json
       - data/usv/ablations

@@ -4,15 +4,17 @@
 
 The USV study trains every (setup, method) on ``usv.seeds`` (5 by default) and pools the seeds'
 first-pass successes on the study's 15 validation starts (k of 15 x seeds) into one verdict against
-the study's k/15 (``pipeline.usv.evaluate.paper_verdict``: Fisher's exact test, then whether our
-Wilson interval lies inside the study's). Its training stages are most of the USV part's wall time,
+the study's k/15 (``pipeline.usv.stats.paper_verdict``: Fisher's exact test on the effective counts
+that the seeds' spread leaves, then whether our interval lies inside the study's Wilson interval). Its training stages are most of the USV part's wall time,
 in proportion to the seeds, so the question for the hour (a whole `dvc repro`) is what a smaller
 ``usv.seeds`` would decide.
 
 This reads the committed table (``reports/usv/table.csv``: each seed's rate on the 15 starts),
 recomputes the verdict from every subset of m of the seeds (m = 1 .. all) and prints, per row with a
 study value, how many subsets give each verdict. It trains nothing: the subsets are the committed
-seeds, so it says what the same networks would have decided with fewer of them.
+seeds, so it says what the same networks would have decided with fewer of them. With one seed there
+is no spread between seeds to measure (the design effect stays 1), so a one-seed column decides as
+if its 15 episodes were the whole uncertainty: more often, not more truly.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import csv
 import itertools
 from pathlib import Path
 
-from pipeline.usv.evaluate import PAPER_EPISODES, paper_verdict
+from pipeline.usv.stats import PAPER_EPISODES, paper_verdict, pool_seeds
 
 VERDICTS = ("reproduced", "not reproduced", "inconclusive")
 
@@ -39,7 +41,7 @@ def subset_verdicts(k_seed: list[int], k_paper: int, m: int) -> dict[str, int]:
     """How many of the m-seed subsets of ``k_seed`` (successes of 15 per seed) give each verdict."""
     counts = dict.fromkeys(VERDICTS, 0)
     for sub in itertools.combinations(k_seed, m):
-        counts[paper_verdict(sum(sub), PAPER_EPISODES * m, k_paper)[0]] += 1
+        counts[paper_verdict(pool_seeds(sub, [PAPER_EPISODES] * m), k_paper)[0]] += 1
     return counts
 
 
@@ -66,6 +68,7 @@ def main() -> None:
     print()
     print("expected decided verdicts (reproduced or not reproduced) of "
           f"{len(rows)}: " + ", ".join(f"{m} seed{'s' * (m > 1)} {decided[m]:.1f}" for m in range(n, 0, -1)))
+    print("(one seed: no spread between seeds to measure, so its verdicts count only the 15 episodes' noise)")
 
 
 if __name__ == "__main__":

@@ -19,9 +19,7 @@ Beyond the study's 15 starts: an *extended* validation (e.g. 200 starts spread t
 shrink the sampling error, optionally with start-heading noise and sideways goal offsets, which
 the simulator is not invariant to (a *shifted* set).
 
-Uncertainty: Wilson score intervals on the pooled episodes (seeds x starts), which treat the
-seeds' episodes as one sample; the per-seed rates are reported beside to show the spread between
-seeds. Against the study's k/15: Fisher's exact test (:func:`paper_verdict`).
+Statistics over seeds and the verdict against the study: :mod:`pipeline.usv.stats`.
 """
 
 from __future__ import annotations
@@ -34,13 +32,6 @@ import torch
 
 from pipeline.usv.env import END_GOAL, END_NAMES, EnvConfig, Scenario, USVBatch, scenario_from_polar, segment_distance
 from pipeline.usv.expert import SUCCESS_CLEARANCE, ExpertConfig, expert_actions
-
-PAPER_SUCCESS = {  # Table 1 of the study, percent
-    "gaussian_positional": {"gail": 86.6, "trpo": 100.0},
-    "categorical_positional": {"gail": 100.0, "trpo": 100.0},
-    "gaussian_radar": {"gail": 53.3, "trpo": 100.0},
-    "categorical_radar": {"gail": 86.6, "trpo": 100.0},
-}
 
 
 def validation_scenario(cfg: EnvConfig, n: int = 15) -> Scenario:
@@ -155,45 +146,6 @@ def evaluate_expert(cfg: EnvConfig, expert: ExpertConfig, rng: np.random.Generat
         return expert_actions(batch, params, noise)
 
     return rollout_paths(cfg, validation_scenario(cfg, n), act)
-
-
-def wilson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion k/n (0 <= k <= n, n >= 1)."""
-    from scipy.stats import norm
-
-    if n < 1 or not 0 <= k <= n:
-        raise ValueError(f"wilson needs 0 <= k <= n and n >= 1, got k={k}, n={n}")
-    z = float(norm.ppf(0.5 + level / 2))
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-PAPER_EPISODES = 15
-
-
-def paper_count(percent: float, n: int = PAPER_EPISODES) -> int:
-    """The study's successes out of its 15 validation episodes (86.6 % -> 13)."""
-    return int(round(percent * n / 100.0))
-
-
-def paper_verdict(k: int, n: int, k_paper: int, n_paper: int = PAPER_EPISODES, *, alpha: float = 0.05,
-                  level: float = 0.95) -> tuple[str, float]:
-    """Our k/n against the study's k_paper/n_paper: ``(verdict, Fisher's exact two-sided p)``.
-
-    *not reproduced*: the rates differ (p < ``alpha``); *reproduced*: they do not, and our Wilson
-    interval lies inside the study's (our sample is precise enough to place us within the study's
-    own uncertainty); *inconclusive*: no difference found, but our interval is the wider one there.
-    """
-    from scipy.stats import fisher_exact
-
-    p = float(fisher_exact([[k, n - k], [k_paper, n_paper - k_paper]])[1])
-    if p < alpha:
-        return "not reproduced", p
-    lo, hi = wilson(k, n, level)
-    plo, phi = wilson(k_paper, n_paper, level)
-    return ("reproduced" if plo - 1e-12 <= lo and hi <= phi + 1e-12 else "inconclusive"), p
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,10 @@
 
 Everything here is computed from the evaluation record (``pipeline.stages.usv_evaluate``) and the
 configuration it was made with. The table's rule is first-pass success on the study's 15 starts
-(pooled over seeds), with a Wilson interval; the lenient rule, sampled actions and the extended
-and shifted start sets stand beside it. Each cell is compared with the study's k/15 by Fisher's
-exact test (:func:`pipeline.usv.evaluate.paper_verdict`).
+(pooled over seeds), with a Wilson interval widened by the seeds' spread (:func:`pipeline.usv.stats.pool_seeds`);
+the lenient rule, sampled actions and the extended and shifted start sets stand beside it. Each
+cell is compared with the study's k/15 by Fisher's exact test on the effective counts
+(:func:`pipeline.usv.stats.paper_verdict`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.usv.algorithms.registry import METHODS  # noqa: E402
-from pipeline.usv.evaluate import PAPER_EPISODES, PAPER_SUCCESS, paper_count, paper_verdict, wilson  # noqa: E402
+from pipeline.usv.stats import (PAPER_EPISODES, PAPER_SUCCESS, compare_pooled, paper_count,  # noqa: E402
+                                paper_verdict, pool_seeds)
 
 LABEL = {name: m.label for name, m in METHODS.items()}  # the study's names
 RULE_KEY = {"first_pass": "success_first_pass", "lenient": "success"}
@@ -31,9 +33,15 @@ def _pooled(runs: list[dict], key: str, part: str | None = None) -> tuple[int, i
     return int(sum(flags)), len(flags)
 
 
+def _by_seed(runs: list[dict], key: str, part: str | None = None, level: float = 0.95):
+    """:func:`pipeline.usv.stats.pool_seeds` of the runs' (one per seed) ``key`` flags."""
+    counts = [_pooled([r], key, part) for r in runs]
+    return pool_seeds([k for k, _ in counts], [n for _, n in counts], level)
+
+
 def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str, Any]]:
     """One row per (setup, method): first-pass success on the study's starts (pooled over seeds)
-    with its Wilson interval and per-seed rates, the lenient rule, sampled actions, the extended
+    with its seed-aware interval (:func:`pipeline.usv.stats.pool_seeds`) and per-seed rates, the lenient rule, sampled actions, the extended
     and shifted sets, the study's value and the verdict against it."""
     rows = []
     main = RULE_KEY["first_pass"]
@@ -41,14 +49,14 @@ def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str,
         for method in evaluation["methods"]:
             runs = sorted((r for r in evaluation["runs"] if r["setup"] == setup and r["method"] == method),
                           key=lambda r: r["seed"])
-            k, n = _pooled(runs, main)
-            lo, hi = wilson(k, n, level)
+            pooled = _by_seed(runs, main, level=level)
+            k, n = pooled.k, pooled.n
             paper = PAPER_SUCCESS.get(setup, {}).get(method)  # None: a method beyond the study
-            verdict, p = (paper_verdict(k, n, paper_count(paper), level=level) if paper is not None
+            verdict, p = (paper_verdict(pooled, paper_count(paper), level=level) if paper is not None
                           else ("beyond the study", float("nan")))
             row = {
-                "setup": setup, "method": method, "k": k, "n": n, "success": 100 * k / n, "ci_low": 100 * lo,
-                "ci_high": 100 * hi, "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
+                "setup": setup, "method": method, "k": k, "n": n, "success": 100 * k / n, "ci_low": 100 * pooled.low,
+                "ci_high": 100 * pooled.high, "deff": pooled.deff, "n_eff": pooled.n_eff, "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
                 "lenient": 100 * np.divide(*_pooled(runs, RULE_KEY["lenient"])),
                 "paper": paper, "paper_k": paper_count(paper) if paper is not None else None, "fisher_p": p,
                 "verdict": verdict,
@@ -57,9 +65,9 @@ def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str,
             }
             for part in ("sampled", "extended", "shifted"):
                 if all(part in r for r in runs):
-                    kk, nn = _pooled(runs, main, part)
-                    plo, phi = wilson(kk, nn, level)
-                    row[part] = {"success": 100 * kk / nn, "ci_low": 100 * plo, "ci_high": 100 * phi, "n": nn}
+                    q = _by_seed(runs, main, part, level)
+                    row[part] = {"success": 100 * q.rate, "ci_low": 100 * q.low, "ci_high": 100 * q.high, "n": q.n,
+                                 "deff": q.deff}
             rows.append(row)
     return rows
 
@@ -105,21 +113,25 @@ def table_markdown(rows: list[dict[str, Any]], evaluation: dict[str, Any], level
         "",
         f"First-pass success (the vessel passes within 10 m of the goal on its first approach and never within "
         f"10 m of the pole) on the study's {evaluation['n_episodes']} validation starts, deterministic actions, "
-        f"pooled over seeds {evaluation['seeds']}, with a {pct} % Wilson interval; per-seed rates beside. "
+        f"pooled over seeds {evaluation['seeds']}, with a {pct} % interval that counts the seeds' spread: Wilson's on "
+        "the effective sample n_eff = n / deff, deff (Kish's design effect, each seed a cluster) the variance of "
+        "the pooled rate between seeds over the binomial variance, at least 1, at most the starts per seed; "
+        "per-seed rates beside. "
         "Lenient: the episode ended in the goal circle within the step cap (a miss that loops back counts). "
         f"Sampled: actions drawn from the policy. Extended: {ext.get('n_episodes', '-')} starts spread the same way. "
         f"Shifted: {shf.get('n_episodes', '-')} starts with start-heading noise N(0, {shf.get('heading_noise_deg', '-')} deg) "
         f"and goals shifted sideways up to {shf.get('goal_offset', '-')} m. Verdict against the study's k/"
-        f"{PAPER_EPISODES}: not reproduced when Fisher's exact test finds the rates differ (p < 0.05), reproduced "
-        "when it does not and our Wilson interval lies inside the study's, else inconclusive. "
+        f"{PAPER_EPISODES}: not reproduced when Fisher's exact test on the effective counts (k and n over deff, rounded) "
+        "finds the rates differ (p < 0.05), reproduced when it does not and our interval lies inside the study's "
+        "Wilson interval, else inconclusive. "
         f"RL reward Gaussian form: {g_form}.",
         "",
-        f"| setup | method | first pass % [{pct} % CI] | per seed | lenient % | sampled % | extended % | shifted % | "
+        f"| setup | method | first pass % [{pct} % CI] (k/n, n_eff) | per seed | lenient % | sampled % | extended % | shifted % | "
         "study % (k/15) | Fisher p | verdict | collisions | closest approach (m) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {_ci(r)} ({r['k']}/{r['n']}) | "
+        lines.append(f"| {r['setup']} | {LABEL[r['method']]} | {_ci(r)} ({r['k']}/{r['n']}, {r['n_eff']:.1f}) | "
                      f"{', '.join(map(str, r['per_seed']))} | {r['lenient']:.1f} | {_ci(r.get('sampled'))} | "
                      f"{_ci(r.get('extended'))} | {_ci(r.get('shifted'))} | {_paper(r)} | "
                      f"{_p(r['fisher_p'])} | **{r['verdict']}** | {r['collisions']} | {r['min_pole_worst']:.1f} |")
@@ -188,13 +200,14 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
 
 def table_csv(rows: list[dict[str, Any]]) -> str:
     buf = io.StringIO()
-    fields = ["setup", "method", "k", "n", "success", "ci_low", "ci_high", "per_seed", "lenient", "sampled",
+    fields = ["setup", "method", "k", "n", "n_eff", "deff", "success", "ci_low", "ci_high", "per_seed", "lenient", "sampled",
               "extended", "shifted", "paper", "paper_k", "fisher_p", "verdict", "collisions", "min_pole_worst"]
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({**{k: r.get(k) for k in fields}, "per_seed": " ".join(map(str, r["per_seed"])),
-                    **{k: f"{r[k]:.2f}" for k in ("success", "ci_low", "ci_high", "lenient", "min_pole_worst")},
+                    **{k: f"{r[k]:.2f}" for k in ("n_eff", "deff", "success", "ci_low", "ci_high", "lenient",
+                                                  "min_pole_worst")},
                     **{k: (f"{r[k]['success']:.2f}" if k in r else "") for k in ("sampled", "extended", "shifted")},
                     "fisher_p": f"{r['fisher_p']:.4f}" if np.isfinite(r["fisher_p"]) else ""})
     return buf.getvalue()
@@ -207,7 +220,7 @@ def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str,
     for r in rows:
         key = f"{r['setup']}_{LABEL[r['method']]}"
         out[key] = {"success": round(r["success"], 2), "ci_low": round(r["ci_low"], 2),
-                    "ci_high": round(r["ci_high"], 2), "lenient": round(r["lenient"], 2), "paper": r["paper"],
+                    "ci_high": round(r["ci_high"], 2), "deff": round(r["deff"], 2), "lenient": round(r["lenient"], 2), "paper": r["paper"],
                     "fisher_p": round(r["fisher_p"], 4) if np.isfinite(r["fisher_p"]) else None, "verdict": r["verdict"],
                     **{part: round(r[part]["success"], 2) for part in ("sampled", "extended", "shifted") if part in r}}
     return out
@@ -216,16 +229,17 @@ def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str,
 def ablation_rows(ablations: list[dict[str, Any]], evaluation: dict[str, Any]) -> list[dict[str, Any]]:
     """Per (variant, setup): first-pass and lenient success of the variant beside the defaults' on
     the same seeds (from ``evaluation``), on the study's starts and on the extended set, with
-    Fisher's exact test of variant against default on the study's starts (pooled over seeds)."""
-    from scipy.stats import fisher_exact
-
+    Fisher's exact test of variant against default on the study's starts (pooled over seeds, on
+    the effective counts of :func:`pipeline.usv.stats.pool_seeds`)."""
     main = RULE_KEY["first_pass"]
     rows = []
     for ab in ablations:
         for setup in ab["setups"]:
             runs = [r for r in ab["runs"] if r["setup"] == setup]
-            base = [r for r in evaluation["runs"]
-                    if r["setup"] == setup and r["method"] == ab["method"] and r["seed"] in ab["seeds"]]
+            runs = sorted(runs, key=lambda r: r["seed"])
+            base = sorted((r for r in evaluation["runs"]
+                           if r["setup"] == setup and r["method"] == ab["method"] and r["seed"] in ab["seeds"]),
+                          key=lambda r: r["seed"])
             k, n = _pooled(runs, main)
             row = {"variant": ab["variant"], "note": ab.get("note", ""), "method": ab["method"], "setup": setup,
                    "k": k, "n": n, "success": 100 * k / max(n, 1),
@@ -236,7 +250,7 @@ def ablation_rows(ablations: list[dict[str, Any]], evaluation: dict[str, Any]) -
                 row.update(default_k=kd, default_n=nd, default=100 * kd / nd,
                            default_extended=(100 * np.divide(*_pooled(base, main, "extended"))
                                              if all("extended" in r for r in base) else float("nan")),
-                           fisher_p=float(fisher_exact([[k, n - k], [kd, nd - kd]])[1]))
+                           fisher_p=compare_pooled(_by_seed(runs, main), _by_seed(base, main)))
             rows.append(row)
     return rows
 
@@ -245,7 +259,9 @@ def ablations_markdown(rows: list[dict[str, Any]]) -> str:
     lines = ["# USV ablations: one change at a time against the defaults", "",
              "First-pass success on the study's 15 starts pooled over the seeds (k/n), the lenient rule, and the "
              "extended starts; the defaults' numbers on the same setups and seeds beside them (from the main "
-             "runs); Fisher's exact test of variant against default on the 15 starts.", "",
+             "runs); Fisher's exact test of variant against default on the 15 starts, on effective counts (k and "
+             "n over Kish's design effect of the seeds' spread, as in the main table) so that a seed that fails "
+             "together counts once.", "",
              "| variant | method | setup | first pass % (k/n) | default % (k/n) | Fisher p | lenient % | "
              "extended % | default extended % | what changes |",
              "|---|---|---|---|---|---|---|---|---|---|"]

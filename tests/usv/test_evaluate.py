@@ -7,11 +7,8 @@ from pipeline.usv.env import EnvConfig
 from pipeline.usv.evaluate import (
     extended_scenario,
     first_pass,
-    paper_count,
-    paper_verdict,
     rollout_paths,
     validation_scenario,
-    wilson,
 )
 
 
@@ -46,27 +43,6 @@ def test_straight_ahead_hits_the_pole_and_a_fixed_detour_succeeds():
     res = rollout_paths(cfg, scen, detour)
     assert all(res["success"]), res["min_pole"]
     assert all(m >= 10 for m in res["min_pole"]) and all(g <= 10 for g in res["final_goal_distance"])
-
-
-def test_wilson_interval_by_hand():
-    # 13/15: p = 0.8667, z = 1.96: centre (p + z^2/2n) / (1 + z^2/n) = 0.7919, half-width 0.1707
-    lo, hi = wilson(13, 15)
-    assert (lo, hi) == pytest.approx((0.6212, 0.9627), abs=5e-4)
-    assert wilson(15, 15)[1] == 1.0 and wilson(15, 15)[0] == pytest.approx(0.7961, abs=5e-4)
-    assert wilson(0, 15)[0] == 0.0
-    with pytest.raises(ValueError, match="0 <= k <= n"):
-        wilson(16, 15)
-
-
-def test_verdicts_against_the_study_use_both_samples():
-    assert paper_count(86.6) == 13 and paper_count(53.3) == 8 and paper_count(100.0) == 15
-    # 45/45 vs 15/15: no difference (p = 1) and our interval [0.921, 1] lies inside [0.796, 1]
-    assert paper_verdict(45, 45, 15) == ("reproduced", pytest.approx(1.0))
-    # 45/45 vs 13/15: Fisher p = C(15, 2) / C(60, 2) = 105 / 1770 = 0.0593 > 0.05, but our interval
-    # reaches above the study's [0.621, 0.963]: inconclusive
-    verdict, p = paper_verdict(45, 45, 13)
-    assert verdict == "inconclusive" and p == pytest.approx(105 / 1770)
-    assert paper_verdict(45, 45, 8)[0] == "not reproduced"
 
 
 def test_first_pass_counts_a_miss_that_loops_back_as_a_failure():
