@@ -19,7 +19,9 @@
    cache as its cache: the upstream stages that ran as earlier jobs are restored from the
    run-cache ("is cached"), the stage itself runs and enters the run-cache;
 4. finally runs a plain ``dvc repro`` in the main workspace, which restores every stage from the
-   run-cache and writes the locks (``dvc.lock``, ``usv/dvc.lock``).
+   run-cache and writes the locks (``dvc.lock``, ``usv/dvc.lock``). Locally, the plan's trailing
+   stages that would run alone anyway (``usv_evaluate``, the reports) are left to it
+   (:func:`split_tail`) rather than run as jobs that first restore all their upstream again.
 
 On a cluster the worktrees (``--workdir``, by default a folder beside the repository) and the DVC
 cache must be on a filesystem every node sees. Stages whose outputs DVC cannot put in the run-cache
@@ -67,6 +69,18 @@ def waves(upstream: Mapping[str, Iterable[str]], todo: Iterable[str]) -> list[li
     for s, d in depth.items():
         out[d].append(s)
     return [sorted(w) for w in out]
+
+
+def split_tail(plan: Sequence[Sequence[str]]) -> tuple[list[list[str]], list[str]]:
+    """``plan`` (:func:`waves`) as (the waves to run as jobs, the stages of its trailing waves of
+    one stage each). Such a stage runs alone whatever the slots, and as a job it would first
+    restore every stage upstream of it from the run-cache in a fresh worktree (a few seconds each:
+    ``usv_evaluate`` and ``usv_report`` took 322 and 342 s so, on 2 cores, behind 71 USV stages),
+    which the final ``dvc repro`` restores anyway; locally it is cheaper to leave them to that."""
+    k = len(plan)
+    while k > 0 and len(plan[k - 1]) == 1:
+        k -= 1
+    return [list(w) for w in plan[:k]], [w[0] for w in plan[k:]]
 
 
 def run_pool(upstream: Mapping[str, Iterable[str]], plan: Sequence[Sequence[str]], jobs: int, submit, finished, *,
@@ -313,7 +327,11 @@ def launch(repo: Path, *, jobs: int, cluster: str, workdir: Path | None = None, 
                               + res["tail"].strip().splitlines()[-1])
         return res
 
-    results = run_pool(graph, plan, jobs, submit, finished, poll_s=1.0 if cluster == "local" else 10.0)
+    # on a cluster the final repro runs where the launcher does (a login node): every stage is a job there
+    job_plan, tail = split_tail(plan) if cluster != "slurm" else (plan, [])
+    if tail:
+        log(f"left to the final dvc repro (one stage at a time, nothing beside them): {' '.join(tail)}")
+    results = run_pool(graph, job_plan, jobs, submit, finished, poll_s=1.0 if cluster == "local" else 10.0)
     env = dict(os.environ, PYGLET_HEADLESS="true")
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     final = _dvc(repo, "repro", *targets, env=env)

@@ -483,28 +483,32 @@ def test_plots_page_draws_every_chart_in_chromium(smoke_repo, tmp_path):
 
 
 def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_repo, tmp_path_factory):
-    # the launcher runs the stale stages wave by wave as submitit jobs (its local executor), each in
-    # its own git worktree sharing one DVC cache; the final plain `dvc repro` restores every stage
-    # the jobs ran from the run-cache and leaves nothing stale.
-    # One target, the generalisation study, on a repo whose cache is the smoke run's (as a team's
-    # shared cache would be): the stages upstream of it have the smoke run's params and are restored
-    # from its run-cache; generalise@0 itself (of drl1 here, drl2 in the smoke run) computes. The
-    # test is about the mechanism: the report as the target needs 21 jobs where this one needs 11
-    # (measured 128 s against 50 s on 2 cores).
+    # the launcher runs the stale stages as submitit jobs (its local executor), each in a git
+    # worktree sharing one DVC cache; the final plain `dvc repro` restores every stage the jobs ran
+    # from the run-cache and leaves nothing stale.
+    # Two targets that compute side by side, on a repo whose cache is the smoke run's (as a team's
+    # shared cache would be): another evaluation cap makes every evaluate stage stale; the stages
+    # upstream of the two have the smoke run's params and are restored from its run-cache, and
+    # evaluate@drl1-0 and evaluate@il1-0 themselves compute, as two jobs of the last wave.
     reference, _ = smoke_repo
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("generalisation.schedule=drl1",))
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("evaluation.max_steps=400",))
     _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
+    targets = ("evaluate@drl1-0", "evaluate@il1-0")
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
-                           "--workdir", str(tmp_path_factory.mktemp("fanout_work")), "generalise@0"],
+                           "--workdir", str(tmp_path_factory.mktemp("fanout_work")), *targets],
                           cwd=repo, env=_env(), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     log = proc.stdout
     assert "waves" in log and "wave 0:" in log
-    assert " generalise@0 ran in" in log and " train@drl1-0 restored in" in log, log[-3000:]
-    assert "train@il1-0" not in log and "report" not in log  # only what the target needs
+    assert all(f" {t} ran in" in log for t in targets), log[-3000:]
+    assert " train@drl1-0 restored in" in log and " train@il1-0 restored in" in log, log[-3000:]
+    assert "left to the final" not in log  # the last wave is two stages wide: both are jobs
+    assert "train@drl2" not in log and "report" not in log and "generalise" not in log  # only what the targets need
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
-    assert "train@" not in final, final  # no train stage ran in the main workspace
-    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 2, final  # generalise@0 and train@drl1-0
-    status = _dvc(repo, "status", "--with-deps", "generalise@0")
+    assert " run" in final and "evaluate@" not in final and "train@" not in final, final  # nothing ran here
+    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 4, final  # both evaluations, both trainings
+    status = _dvc(repo, "status", "--with-deps", *targets)
     assert "changed" not in status, status
-    assert json.loads((repo / "evaluations/generalisation/seed0/summary.json").read_text())["episodes"] > 0
+    for schedule in ("drl1", "il1"):
+        summary = json.loads((repo / f"evaluations/{schedule}/seed0/summary.json").read_text())
+        assert summary["episodes"] > 0 and 0 <= summary["success_rate"] <= 1

@@ -2,7 +2,7 @@
 
 import pytest
 
-from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, run_pool, waves
+from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, run_pool, split_tail, waves
 
 # scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report;
 # the USV stages live in another dvc.yaml, so DVC addresses them by file and name
@@ -134,6 +134,16 @@ def test_a_failed_stage_cancels_the_running_jobs_and_starts_no_more():
     with pytest.raises(LaunchError, match="stage bad failed"):
         run_pool(graph, waves(graph, graph), 2, submit, finished, poll_s=0.5, sleep=clock.sleep)
     assert sorted(started) == ["bad", "long"] and started["long"].cancelled
+
+
+def test_the_trailing_single_stages_are_left_to_the_final_repro():
+    # evaluate@a and evaluate@b run side by side as jobs; report alone would first restore all
+    # nine stages above it in a fresh worktree, which the final repro does anyway
+    jobs, tail = split_tail(waves(GRAPH, set(GRAPH) - {DEMOS, TRAIN}))
+    assert jobs[-1] == ["evaluate@a", "evaluate@b"] and tail == ["report"]
+    # a chain has nothing to fan out at its end; a plan that ends wide keeps every wave
+    assert split_tail([["a"], ["b", "c"], ["d"], ["e"]]) == ([["a"], ["b", "c"]], ["d", "e"])
+    assert split_tail([["a"], ["b", "c"]]) == ([["a"], ["b", "c"]], []) and split_tail([]) == ([], [])
 
 
 def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
