@@ -8,14 +8,16 @@ stale, nothing restored from the run-cache), brings ``check_params`` up to date,
 first half of the new seeds' stages of ``--setup`` (GAIL, TRPO, BC) with a plain ``dvc repro`` and
 the second half through the launcher, and prints both walls and their ratio. The halves are
 different seeds of the same setup and methods: similar work, not the same. params.yaml is
-restored at the end (the new stages stay in the run-cache; `dvc.lock` and `usv/dvc.lock` gain
-their entries, so run it in a scratch clone).
+restored at the end and the new stages' model folders removed (``usv_evaluate`` depends on the
+whole ``models/usv`` folder); the new stages stay in the run-cache and `usv/dvc.lock` keeps their
+entries, so run it in a scratch clone.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -25,6 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from pipeline.config import write_params  # noqa: E402
+from pipeline.common.layout import usv_model_dir  # noqa: E402
 from pipeline.common.params import get, load_params  # noqa: E402
 
 
@@ -66,6 +69,9 @@ def main() -> None:
                       *stages[1]], repo)
     finally:
         params_file.write_text(before)
+        for s in args.seeds:
+            for m in methods:
+                shutil.rmtree(usv_model_dir(repo, args.setup, m, s), ignore_errors=True)
     n = len(stages[0])
     print(f"{n} USV training stages each side ({args.setup}; {', '.join(methods)}; seeds "
           f"{args.seeds[:half]} serially, {args.seeds[half:]} through the launcher)")

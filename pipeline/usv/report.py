@@ -41,8 +41,9 @@ def _by_seed(runs: list[dict], key: str, part: str | None = None, level: float =
 
 def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str, Any]]:
     """One row per (setup, method): first-pass success on the study's starts (pooled over seeds)
-    with its seed-aware interval (:func:`pipeline.usv.stats.pool_seeds`) and per-seed rates, the lenient rule, sampled actions, the extended
-    and shifted sets, the study's value and the verdict against it."""
+    with its seed-aware interval (:func:`pipeline.usv.stats.pool_seeds`) and per-seed rates, the
+    lenient rule, sampled actions, the extended and shifted sets, the study's value and the
+    verdict against it."""
     rows = []
     main = RULE_KEY["first_pass"]
     for setup in evaluation["setups"]:
@@ -56,7 +57,8 @@ def summarise(evaluation: dict[str, Any], level: float = 0.95) -> list[dict[str,
                           else ("beyond the study", float("nan")))
             row = {
                 "setup": setup, "method": method, "k": k, "n": n, "success": 100 * k / n, "ci_low": 100 * pooled.low,
-                "ci_high": 100 * pooled.high, "deff": pooled.deff, "n_eff": pooled.n_eff, "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
+                "ci_high": 100 * pooled.high, "deff": pooled.deff, "n_eff": pooled.n_eff,
+                "per_seed": [round(100 * float(np.mean(r[main])), 1) for r in runs],
                 "lenient": 100 * np.divide(*_pooled(runs, RULE_KEY["lenient"])),
                 "paper": paper, "paper_k": paper_count(paper) if paper is not None else None, "fisher_p": p,
                 "verdict": verdict,
@@ -200,8 +202,8 @@ def setup_notes(usv: dict[str, Any]) -> list[str]:
 
 def table_csv(rows: list[dict[str, Any]]) -> str:
     buf = io.StringIO()
-    fields = ["setup", "method", "k", "n", "n_eff", "deff", "success", "ci_low", "ci_high", "per_seed", "lenient", "sampled",
-              "extended", "shifted", "paper", "paper_k", "fisher_p", "verdict", "collisions", "min_pole_worst"]
+    fields = ["setup", "method", "k", "n", "n_eff", "deff", "success", "ci_low", "ci_high", "per_seed", "lenient",
+              "sampled", "extended", "shifted", "paper", "paper_k", "fisher_p", "verdict", "collisions", "min_pole_worst"]
     w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     w.writeheader()
     for r in rows:
@@ -220,7 +222,8 @@ def metrics(rows: list[dict[str, Any]], evaluation: dict[str, Any]) -> dict[str,
     for r in rows:
         key = f"{r['setup']}_{LABEL[r['method']]}"
         out[key] = {"success": round(r["success"], 2), "ci_low": round(r["ci_low"], 2),
-                    "ci_high": round(r["ci_high"], 2), "deff": round(r["deff"], 2), "lenient": round(r["lenient"], 2), "paper": r["paper"],
+                    "ci_high": round(r["ci_high"], 2), "deff": round(r["deff"], 2), "lenient": round(r["lenient"], 2),
+                    "paper": r["paper"],
                     "fisher_p": round(r["fisher_p"], 4) if np.isfinite(r["fisher_p"]) else None, "verdict": r["verdict"],
                     **{part: round(r[part]["success"], 2) for part in ("sampled", "extended", "shifted") if part in r}}
     return out

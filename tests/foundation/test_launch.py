@@ -65,7 +65,8 @@ class Clock:
 
 class FakeJob:
     def __init__(self, clock, seconds, stage):
-        self.clock, self.start, self.end, self.stage, self.cancelled = clock, clock.now, clock.now + seconds, stage, False
+        self.clock, self.start, self.end = clock, clock.now, clock.now + seconds
+        self.stage, self.cancelled = stage, False
 
     def done(self):
         return self.clock.now >= self.end
