@@ -5,9 +5,9 @@
 The USV study trains every (setup, method) on ``usv.seeds`` (5 by default) and pools the seeds'
 first-pass successes on the study's 15 validation starts (k of 15 x seeds) into one verdict against
 the study's k/15 (``pipeline.usv.stats.paper_verdict``: Fisher's exact test on the effective counts
-that the seeds' spread leaves, then whether our interval lies inside the study's Wilson interval). Its training stages are most of the USV part's wall time,
-in proportion to the seeds, so the question for the hour (a whole `dvc repro`) is what a smaller
-``usv.seeds`` would decide.
+that the seeds' spread leaves, then whether our interval lies inside the study's Wilson interval).
+Its training stages are most of the USV part's wall time, in proportion to the seeds, so the
+question for the hour (a whole `dvc repro`) is what a smaller ``usv.seeds`` would decide.
 
 This reads the committed table (``reports/usv/table.csv``: each seed's rate on the 15 starts),
 recomputes the verdict from every subset of m of the seeds (m = 1 .. all) and prints, per row with a

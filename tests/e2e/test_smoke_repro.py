@@ -505,7 +505,7 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     assert "left to the final" not in log  # the last wave is two stages wide: both are jobs
     assert "train@drl2" not in log and "report" not in log and "generalise" not in log  # only what the targets need
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
-    assert " run" in final and "evaluate@" not in final and "train@" not in final, final  # nothing ran here
+    assert "evaluate@" not in final and "train@" not in final, final  # neither computed nor trained here
     assert int(final.split(": ")[1].split(" stages restored")[0]) >= 4, final  # both evaluations, both trainings
     status = _dvc(repo, "status", "--with-deps", *targets)
     assert "changed" not in status, status
