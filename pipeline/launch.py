@@ -176,11 +176,15 @@ def stage_graph(repo: Path) -> dict[str, list[str]]:
     """``{stage: [stages it depends on]}`` from DVC's index of ``repo``."""
     from dvc.repo import Repo
 
+    def address(stage) -> str:  # as `dvc status` prints it at the root, wherever this process runs
+        where = Path(stage.path_in_repo).as_posix()
+        return stage.name if where == "dvc.yaml" else f"{where}:{stage.name}"
+
     with Repo(str(repo)) as r:
         g = r.index.graph  # edges point from a stage to a stage it depends on
-        graph = {s.addressing: [] for s in g.nodes}
+        graph = {address(s): [] for s in g.nodes}
         for a, b in g.edges:
-            graph[a.addressing].append(b.addressing)
+            graph[address(a)].append(address(b))
     return graph
 
 

@@ -2,7 +2,8 @@
 
 import pytest
 
-from pipeline.launch import LaunchError, downstream_closure, launch, needed_for, resolve_targets, run_pool, split_tail, waves
+from pipeline.launch import (LaunchError, downstream_closure, launch, needed_for, resolve_targets, run_pool, split_tail,
+                             stage_graph, waves)
 
 # scenes -> splits -> experts -> datasets -> train@a, train@b -> evaluate@a, evaluate@b -> report;
 # the USV stages live in another dvc.yaml, so DVC addresses them by file and name
@@ -156,3 +157,17 @@ def test_a_cycle_and_bad_options_are_one_line_errors(tmp_path):
         launch(tmp_path, jobs=2, cluster="pbs")
     with pytest.raises(LaunchError, match="no dvc.yaml"):
         launch(tmp_path, jobs=2, cluster="local")
+
+
+def test_the_graph_of_another_repository_is_addressed_from_its_root(tmp_path):
+    # as `dvc status` prints the stages in that repository's root, whatever this process's working
+    # directory is (the tests run in this repository's root, not in tmp_path)
+    import subprocess
+    import sys
+
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "dvc.yaml").write_text("stages:\n  make:\n    cmd: echo a > a\n    outs: [a]\n")
+    (tmp_path / "sub" / "dvc.yaml").write_text(
+        "stages:\n  use:\n    wdir: ..\n    cmd: cat a > b\n    deps: [a]\n    outs: [b]\n")
+    subprocess.run([sys.executable, "-m", "dvc", "init", "--no-scm", "-q"], cwd=tmp_path, check=True)
+    assert stage_graph(tmp_path) == {"make": [], "sub/dvc.yaml:use": ["make"]}
