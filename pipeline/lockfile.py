@@ -1,6 +1,6 @@
-"""Repair a ``dvc.lock`` cut short by an interrupted ``dvc repro``.
+"""Repair a ``dvc.lock`` cut short by an interrupted ``dvc repro``, and DVC's record of output locks.
 
-    python -m pipeline.lockfile          # `make repro` runs it before `dvc repro`: every lock in LOCKS
+    python -m pipeline.lockfile          # `make repro` runs it before `dvc repro`: every lock in LOCKS, and RWLOCK
 
 DVC rewrites the whole ``dvc.lock`` in place after every stage (it opens the file for writing,
 which empties it, then writes it out). A ``dvc repro`` killed in that window (SIGKILL, power loss,
@@ -12,11 +12,19 @@ writes the result atomically. The broken file is kept in ``.dvc/tmp/`` (``dvc.lo
 without rerunning them (those with plain uncached outputs, the report stages, run again).
 
 A lock that DVC reads is left as it is; so is a missing one.
+
+DVC also rewrites ``.dvc/tmp/rwlock`` in place (the outputs each running DVC process reads or
+writes) when a stage starts and ends; a kill in that window leaves it empty or cut short, and every
+later ``dvc repro`` stops with ``Unable to read RWLock-file '.dvc/tmp/rwlock'. JSON structure is
+corrupted`` (the fault soak of tests/e2e met it). An unreadable one records no process that could
+still use it: it is moved aside to ``.dvc/tmp/rwlock.broken`` and DVC starts a fresh one. A
+readable one is left to DVC, which skips the entries of processes that no longer run.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import shutil
 from pathlib import Path
@@ -29,6 +37,7 @@ PIPELINES = (Path("dvc.yaml"), Path("usv/dvc.yaml"))
 """the repository's stage files: the root's (the navigation study, and the USV report) and the USV
 study's; DVC keeps one lock beside each and rewrites it whole after every stage of that file"""
 LOCKS = tuple(p.with_suffix(".lock") for p in PIPELINES)
+RWLOCK = Path(".dvc/tmp/rwlock")
 
 
 def problem(text: str) -> str | None:
@@ -81,13 +90,27 @@ def repair(path: Path, backup: Path | None = None) -> str | None:
             f"; the broken file is {backup}; `dvc repro` restores the dropped stages from the run-cache")
 
 
+def repair_rwlock(path: Path = RWLOCK) -> str | None:
+    """Move DVC's output-lock record ``path`` aside if it is not JSON (module docstring); returns a
+    one-line account, or None when there was nothing to do."""
+    if not path.exists():
+        return None
+    try:
+        json.loads(path.read_text(encoding="utf-8", errors="replace"))
+        return None
+    except json.JSONDecodeError as exc:
+        why = f"{exc.msg} at byte {exc.pos}" if path.stat().st_size else "empty"
+    backup = path.with_name(path.name + ".broken")
+    path.replace(backup)
+    return f"{path}: unreadable ({why}), a write cut short; moved to {backup}, DVC starts a fresh one"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--lock", type=Path, action="append",
                         help=f"a lock file to repair (repeatable; default: {', '.join(map(str, LOCKS))})")
     args = parser.parse_args(argv)
-    for lock in args.lock or LOCKS:
-        note = repair(lock)
+    for note in [*(repair(lock) for lock in args.lock or LOCKS), repair_rwlock()]:
         if note:
             print(note)
     return 0

@@ -78,3 +78,27 @@ def test_every_lock_is_repaired_by_default_each_with_its_own_backup(tmp_path, mo
     assert problem((tmp_path / "usv" / "dvc.lock").read_text()) is None
     assert (tmp_path / ".dvc" / "tmp" / "usv-dvc.lock.broken").read_text() == whole[:cut]
     assert not (tmp_path / "usv" / ".dvc").exists()
+
+
+@pytest.mark.parametrize("written", ["", '{"write": {"data/scenes/a.h5": {"pid": 4', '{"read": {}, "write": {}}'])
+def test_an_output_lock_record_cut_short_is_moved_aside_and_dvc_reads_its_record_again(tmp_path, monkeypatch, written):
+    # DVC rewrites .dvc/tmp/rwlock in place; a kill mid-write leaves it empty or cut, and DVC's own
+    # reader (what every `dvc repro` calls first) then refuses it; a whole one is left alone
+    from dvc.fs import localfs
+    from dvc.rwlock import RWLockFileCorruptedError, _edit_rwlock
+
+    tmp = tmp_path / ".dvc" / "tmp"
+    tmp.mkdir(parents=True)
+    (tmp / "rwlock").write_text(written)
+    monkeypatch.chdir(tmp_path)
+    whole = written.endswith("}}")
+    if not whole:
+        with pytest.raises(RWLockFileCorruptedError):
+            with _edit_rwlock(str(tmp), localfs, False):
+                pass
+    assert main([]) == 0
+    assert (tmp / "rwlock").exists() == whole and (tmp / "rwlock.broken").exists() == (not whole)
+    if not whole:
+        assert (tmp / "rwlock.broken").read_text() == written
+    with _edit_rwlock(str(tmp), localfs, False) as lock:  # DVC reads (or starts) its record again
+        assert not lock["write"]
