@@ -84,6 +84,10 @@ stages:
         - encoder
       outs:
         - data/scenes/${item}.h5
+      # the build's wall time: a metric, not a plain `cache: false` out, so that the stage keeps a
+      # run-cache entry (a launcher job's worktree, or a return to earlier settings, restores the
+      # scene instead of rendering it again)
+      metrics:
         - data/scene_builds/${item}.json:
             cache: false
 
