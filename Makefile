@@ -42,8 +42,10 @@ repro: setup
 pull: setup
 	$(VENV)/bin/dvc pull
 
+# Two pytest-xdist workers, one file each at a time (--dist loadfile): the end-to-end file's module
+# fixture (the smoke `dvc repro`) is built once, in one worker, while the other runs the unit tests.
 test: setup browser-deps
-	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q --durations=15
+	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) -m pytest -q -n 2 --dist loadfile --durations=15
 
 bench: setup
 	PATH="$(abspath $(VENV))/bin:$$PATH" PYGLET_HEADLESS=true $(PY) benchmarks/run_all.py

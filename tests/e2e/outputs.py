@@ -129,11 +129,12 @@ def normalised(path: Path):
     return data
 
 
-def differing(a: Path, b: Path) -> tuple[list[str], int]:
+def differing(a: Path, b: Path, *, part: bool = False) -> tuple[list[str], int]:
     """Output files that differ between repos ``a`` and ``b`` (or exist in one only), and how many
-    were compared."""
+    were compared. ``part``: ``b`` ran part of ``a``'s graph (``dvc repro TARGETS``), so only
+    ``b``'s files are compared, each of which ``a`` must hold too."""
     fa, fb = output_files(a), output_files(b)
-    diff = sorted(set(fa) ^ set(fb))
+    diff = sorted(set(fb) - set(fa) if part else set(fa) ^ set(fb))
     both = sorted(set(fa) & set(fb))
     for rel in both:
         if CLOCK_FILES.search(rel):

@@ -92,16 +92,22 @@ def _init_smoke_repo(repo: Path, overrides: tuple[str, ...] = ()) -> Path:
 
 SOAK_SEED, SOAK_KILLS = 2024, 5
 SOAK_LOCK_KILL = 2  # this kill (0-based) lands while DVC rewrites dvc.lock, cutting it short
+# What the soak reproduces: one branch through every kind of navigation stage up to an
+# evaluation (scenes, splits, experts, datasets, a prefix stage, a train stage that continues it,
+# a DAgger train stage) and one through the USV part's demonstrations and a GAIL training run,
+# 15 stages of the graph's 40: a third of the reference run's work, so it ends while the
+# reference still runs instead of after it. The stages it leaves out are of the same kinds.
+SOAK_TARGETS = ("evaluate@il1_drl1-0", "train@dagger1-0", "usv/dvc.yaml:usv_train@gaussian_positional-gail-0")
 
 
 class _FaultSoak(threading.Thread):
-    """The fault soak's interrupted `dvc repro`, in its own copy of the smoke repo, run beside the
+    """The fault soak's interrupted `dvc repro SOAK_TARGETS`, in its own copy of the smoke repo, run beside the
     uninterrupted one (each stage runs on one thread, so the two runs share the two cores rather
     than the soak waiting for the reference). It is killed with SIGKILL (DVC and the stage it runs,
     as a laptop's power loss or a preempted job would) at SOAK_KILLS seeded moments, and rerun after
-    each: a moment is the start of the k-th stage counted over all the runs (one k in each of
-    SOAK_KILLS equal slices of 90 % of the graph's stages; a rerun redoes the stage it lost, so
-    later kills land earlier in the pipeline than their slice) plus a seeded 0-3 s into it. Kill
+    each: a moment is the start of the k-th distinct stage over all the runs (one k in each of
+    SOAK_KILLS equal slices of 90 % of the targets' stages; the stage a kill lost, which the rerun
+    starts again, is not counted twice) plus a seeded 0-3 s into it. Kill
     SOAK_LOCK_KILL instead waits for DVC's next rewrite of dvc.lock and strikes while the file is
     shorter than it was: every later run first repairs it, as `make repro` does."""
 
@@ -111,6 +117,7 @@ class _FaultSoak(threading.Thread):
         self.interrupted = self.recovered = 0  # recovered: a kill after which the rerun got going again (or finished)
         self.killed_in: list[str] = []
         self.lock_repairs = 0  # runs that found dvc.lock cut short by the kill before them
+        self.rwlock_repairs = 0  # runs that found .dvc/tmp/rwlock unreadable (pipeline/lockfile.py)
         self.lock_cut = False  # kill SOAK_LOCK_KILL struck part-way through a rewrite of dvc.lock
 
     def run(self) -> None:
@@ -120,21 +127,21 @@ class _FaultSoak(threading.Thread):
             self.error = exc
 
     def _soak(self) -> None:
-        from dvc.repo import Repo
+        from pipeline.launch import needed_for, stage_graph
 
-        with Repo(str(self.repo)) as r:
-            n_stages = len(r.index.stages)
+        n_stages = len(needed_for(stage_graph(self.repo), SOAK_TARGETS))
         rng = random.Random(SOAK_SEED)
         moments = [(int((i + rng.random()) / SOAK_KILLS * 0.9 * n_stages) + 1, rng.uniform(0.0, 3.0))
                    for i in range(SOAK_KILLS)]
-        started_before, finished = 0, False  # stage starts in the earlier (killed) runs
+        started_before, finished = set(), False  # stages started in the earlier (killed) runs
         log = self.repo.parent / "soak.log"
         for i, (kth, delay) in enumerate(moments):
             self._repair_lock()  # as `make repro` does before `dvc repro`
             with open(log, "w") as fh:  # a file, not a pipe: a full pipe would stall the run it watches
-                proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro"], cwd=self.repo, start_new_session=True,
+                proc = subprocess.Popen([sys.executable, "-m", "dvc", "repro", *SOAK_TARGETS], cwd=self.repo,
+                                        start_new_session=True,
                                         env={**_env(), "PYTHONUNBUFFERED": "1"}, stdout=fh, stderr=subprocess.STDOUT)
-                while proc.poll() is None and started_before + len(_running(log.read_text())) < kth:
+                while proc.poll() is None and len(started_before | set(_running(log.read_text()))) < kth:
                     time.sleep(0.1)
                 try:
                     if i == SOAK_LOCK_KILL and proc.poll() is None:
@@ -153,11 +160,11 @@ class _FaultSoak(threading.Thread):
                 break
             self.recovered += self.interrupted > 0  # still running at the next moment: it did not refuse to start
             running = _running(out)
-            started_before += len(running)
+            started_before |= set(running)
             self.killed_in.append(running[-1] if running else "(between stages)")
             self.interrupted += 1
         self._repair_lock()
-        _dvc(self.repo, "repro")  # to the end (nothing to do if the loop's last run finished)
+        _dvc(self.repo, "repro", *SOAK_TARGETS)  # to the end (nothing to do if the loop's last run finished)
         self.recovered += not finished and self.interrupted > 0
 
     def _repair_lock(self) -> None:
@@ -166,6 +173,7 @@ class _FaultSoak(threading.Thread):
                               capture_output=True, text=True)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         self.lock_repairs += "cut short" in proc.stdout
+        self.rwlock_repairs += "rwlock: unreadable" in proc.stdout
 
 
 def _await_lock_rewrite(proc: subprocess.Popen, lock: Path, patience_s: float = 60.0) -> bool:
@@ -235,10 +243,11 @@ def test_second_repro_does_nothing(smoke_repo):
     assert "Running stage" not in out, out
 
 
-def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, capsys):
+def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, record_property):
     """Fault soak (:class:`_FaultSoak`, run beside the reference run): after its kills and reruns,
-    every output equals the uninterrupted run's (clock fields masked, see tests/e2e/outputs.py) and
-    `dvc status` is clean. Runs before the tests that edit the smoke repo."""
+    every output of its targets equals the uninterrupted run's (clock fields masked, see
+    tests/e2e/outputs.py) and `dvc status` of them is clean. Runs before the tests that edit the
+    smoke repo."""
     from tests.e2e.outputs import differing
 
     reference, _ = smoke_repo
@@ -247,13 +256,15 @@ def test_a_repro_killed_at_seeded_moments_recovers_every_output(smoke_repo, caps
     assert not soak.is_alive(), "the fault soak did not end in 30 minutes"
     if soak.error is not None:
         raise soak.error
-    status = _dvc(soak.repo, "status")
+    status = _dvc(soak.repo, "status", "--with-deps", *SOAK_TARGETS)
     assert "changed" not in status and "modified" not in status, status
-    diff, compared = differing(reference, soak.repo)
-    with capsys.disabled():  # shown by a plain `pytest -q` too
-        print(f"\nfault soak: {soak.interrupted} interruptions, {soak.recovered} recovered, {len(diff)} outputs differ "
-              f"({compared} compared); killed in: {', '.join(soak.killed_in)}; dvc.lock repaired after "
-              f"{soak.lock_repairs} (kill {SOAK_LOCK_KILL + 1} {'struck' if soak.lock_cut else 'missed'} a rewrite of it)")
+    diff, compared = differing(reference, soak.repo, part=True)
+    # printed after the run (tests/conftest.py), from worker processes too
+    record_property("summary", f"fault soak: {soak.interrupted} interruptions, {soak.recovered} recovered, "
+                    f"{len(diff)} outputs differ ({compared} compared); killed in: {', '.join(soak.killed_in)}; "
+                    f"dvc.lock repaired after {soak.lock_repairs} (kill {SOAK_LOCK_KILL + 1} "
+                    f"{'struck' if soak.lock_cut else 'missed'} a rewrite of it), .dvc/tmp/rwlock after "
+                    f"{soak.rwlock_repairs}")
     assert soak.interrupted >= 3, f"only {soak.interrupted} of {SOAK_KILLS} kills landed before the run ended"
     assert soak.recovered == soak.interrupted and not diff, diff[:10]
 
@@ -370,11 +381,12 @@ def _outputs(repo: Path) -> dict[str, bytes]:
             for p in sorted((repo / d).rglob("*")) if p.is_file() and ".resume" not in p.parts}
 
 
-BAD = [  # (what a user might write into params.yaml, the text the one-line refusal must hold)
+# (what a user might write into params.yaml, the text the one-line refusal must hold): a misspelt
+# key and a value out of range, through `dvc repro`; every other refusal is the same check_params
+# call, tested in-process with its message (tests/foundation/test_config.py)
+BAD = [
     (lambda t: t.replace("  drl:\n", "  drl:\n    no_such_key: 1\n", 1), "no_such_key"),
     (lambda t: t.replace("  hidden: 64\n", "  hidden: 0\n", 1), "train.hidden: 0"),
-    (lambda t: t.replace("num_starts: 5\n", "num_starts: 2.5\n", 1), "splits.num_starts: 2.5"),
-    (lambda t: t.replace("algorithm: il\n", "algorithm: ppo\n", 1), "unknown algorithm 'ppo'"),
 ]
 
 
@@ -444,11 +456,11 @@ def test_forced_retrain_with_the_same_seed_reruns_no_evaluation(smoke_repo):
 
 def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
     # config A (the smoke params), then B (another DRL lr: every train stage with a DRL phase is
-    # stale; two of them, one pure and one mixed schedule, are rerun), then A again: DVC restores
-    # A's training from the run-cache instead of training
+    # stale; one of them, a mixed schedule that continues IL 1's prefix stage, is rerun), then A
+    # again: DVC restores A's training from the run-cache instead of training
     repo, _ = smoke_repo
     a = (repo / "params.yaml").read_text()
-    stages = ("train@drl1-0", "train@il1_drl1-0")
+    stages = ("train@il1_drl1-0",)
     try:
         write_params(repo / "params.yaml", _smoke("train.drl.lr=0.002"))
         stale = json.loads(_dvc(repo, "status", "--json"))
@@ -487,28 +499,29 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     # worktree sharing one DVC cache; the final plain `dvc repro` restores every stage the jobs ran
     # from the run-cache and leaves nothing stale.
     # Two targets that compute side by side, on a repo whose cache is the smoke run's (as a team's
-    # shared cache would be): another evaluation cap makes every evaluate stage stale; the stages
-    # upstream of the two have the smoke run's params and are restored from its run-cache, and
-    # evaluate@drl1-0 and evaluate@il1-0 themselves compute, as two jobs of the last wave.
+    # shared cache would be): another number of learning-curve points makes every USV training
+    # stage stale; the demonstrations upstream of the two have the smoke run's params and are
+    # restored from its run-cache, and the TRPO and GAIL runs themselves compute, as two jobs of
+    # the last wave. Named without their file (usv/dvc.yaml), as a user may.
     reference, _ = smoke_repo
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("evaluation.max_steps=400",))
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("usv.train.curve_points=3",))
     _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
-    targets = ("evaluate@drl1-0", "evaluate@il1-0")
+    targets = ("usv_train@gaussian_positional-trpo-0", "usv_train@gaussian_positional-gail-0")
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
                            "--workdir", str(tmp_path_factory.mktemp("fanout_work")), *targets],
                           cwd=repo, env=_env(), capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     log = proc.stdout
     assert "waves" in log and "wave 0:" in log
-    assert all(f" {t} ran in" in log for t in targets), log[-3000:]
-    assert " train@drl1-0 restored in" in log and " train@il1-0 restored in" in log, log[-3000:]
+    assert all(f" usv/dvc.yaml:{t} ran in" in log for t in targets), log[-3000:]
+    assert " usv/dvc.yaml:usv_demos restored in" in log, log[-3000:]
     assert "left to the final" not in log  # the last wave is two stages wide: both are jobs
-    assert "train@drl2" not in log and "report" not in log and "generalise" not in log  # only what the targets need
+    assert "-bc-0" not in log and "usv_evaluate" not in log and "scenes@" not in log  # only what the targets need
     final = [line for line in log.splitlines() if line.startswith("final dvc repro")][-1]
-    assert "evaluate@" not in final and "train@" not in final, final  # neither computed nor trained here
-    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 4, final  # both evaluations, both trainings
-    status = _dvc(repo, "status", "--with-deps", *targets)
+    assert "usv_train@" not in final and "usv_demos" not in final, final  # neither trained nor recorded here
+    assert int(final.split(": ")[1].split(" stages restored")[0]) >= 3, final  # the demonstrations, both runs
+    status = _dvc(repo, "status", "--with-deps", *(f"usv/dvc.yaml:{t}" for t in targets))
     assert "changed" not in status, status
-    for schedule in ("drl1", "il1"):
-        summary = json.loads((repo / f"evaluations/{schedule}/seed0/summary.json").read_text())
-        assert summary["episodes"] > 0 and 0 <= summary["success_rate"] <= 1
+    for t in targets:
+        run = repo / "models/usv" / t.split("@")[1]
+        assert (run / "policy.pt").is_file(), sorted(p.name for p in run.iterdir())
