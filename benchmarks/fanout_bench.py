@@ -27,13 +27,17 @@ sys.path.insert(0, str(ROOT))
 from pipeline.config import write_params  # noqa: E402
 
 
-def fresh_repo(dst: Path) -> Path:
+def fresh_repo(dst: Path, *, locks: bool = False) -> Path:
+    """A git repository at ``dst`` holding this checkout's files with the smoke params, without the
+    committed results; with ``locks``, the committed lock files stay (as in a clone of main)."""
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, check=True,
                            capture_output=True, text=True).stdout.split()
+    lock_files = () if locks else ("dvc.lock", "usv/dvc.lock")
     for rel in files:
         src = ROOT / rel
-        if src.is_file() and not rel.startswith(("data/scenes", "data/splits", "data/experts", "data/datasets",
-                                                  "models/", "reports/", "evaluations/", "dvc.lock")):
+        if src.is_file() and rel not in lock_files and \
+                not rel.startswith(("data/scenes", "data/splits", "data/experts", "data/datasets",
+                                    "models/", "reports/", "evaluations/")):
             (dst / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst / rel)
     write_params(dst / "params.yaml", ["profile=smoke"])
