@@ -86,3 +86,16 @@ def test_the_layout_module_names_the_paths_dvc_yaml_names():
               L.usv_model_dir(L.USV_MODELS, "${item.setup}", "${item.method}", "${item.seed}")]
     missing = [str(p) for p in paths if str(p) not in text]
     assert not missing, missing
+
+
+def test_only_the_check_and_the_reports_go_without_a_run_cache_entry():
+    # DVC saves no run-cache entry for a stage with an uncached out that is neither a metric nor a
+    # plot (dvc/stage Stage.run), so such a stage runs again wherever its outputs are not in the
+    # workspace: in each launcher worktree, and after a return to earlier params. The scenes stage
+    # was one (its build-time file), and so re-rendered every scene in every worktree.
+    from dvc.repo import Repo
+
+    with Repo(str(ROOT)) as r:
+        found = {s.addressing.split("@")[0] for s in r.index.stages
+                 if any(not o.use_cache and not (o.is_metric or o.is_plot) for o in s.outs)}
+    assert found == {"check_params", "report", "usv_report", "unseen_scene_report"}, sorted(found)
