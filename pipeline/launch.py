@@ -174,11 +174,12 @@ def needed_for(upstream: Mapping[str, Iterable[str]], targets: Iterable[str]) ->
 
 def stage_graph(repo: Path) -> dict[str, list[str]]:
     """``{stage: [stages it depends on]}`` from DVC's index of ``repo``."""
+    from dvc.dvcfile import PROJECT_FILE
     from dvc.repo import Repo
 
-    def address(stage) -> str:  # as `dvc status` prints it at the root, wherever this process runs
+    def address(stage) -> str:  # DVC's `addressing`, from the root rather than this process's directory
         where = Path(stage.path_in_repo).as_posix()
-        return stage.name if where == "dvc.yaml" else f"{where}:{stage.name}"
+        return stage.name if where == PROJECT_FILE else f"{where}:{stage.name}"
 
     with Repo(str(repo)) as r:
         g = r.index.graph  # edges point from a stage to a stage it depends on

@@ -499,12 +499,12 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     # worktree sharing one DVC cache; the final plain `dvc repro` restores every stage the jobs ran
     # from the run-cache and leaves nothing stale.
     # Two targets that compute side by side, on a repo whose cache is the smoke run's (as a team's
-    # shared cache would be): another number of learning-curve points makes every USV training
-    # stage stale; the demonstrations upstream of the two have the smoke run's params and are
-    # restored from its run-cache, and the TRPO and GAIL runs themselves compute, as two jobs of
-    # the last wave. Named without their file (usv/dvc.yaml), as a user may.
+    # shared cache would be): one learning-curve point instead of the smoke run's two makes every
+    # USV training stage stale; the demonstrations upstream of the two have the smoke run's params
+    # and are restored from its run-cache, and the TRPO and GAIL runs themselves compute, as two
+    # jobs of the last wave. Named without their file (usv/dvc.yaml), as a user may.
     reference, _ = smoke_repo
-    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("usv.train.curve_points=3",))
+    repo = _init_smoke_repo(tmp_path_factory.mktemp("fanout"), ("usv.train.curve_points=1",))
     _dvc(repo, "cache", "dir", "--local", str(reference / ".dvc" / "cache"))
     targets = ("usv_train@gaussian_positional-trpo-0", "usv_train@gaussian_positional-gail-0")
     proc = subprocess.run([sys.executable, "-m", "pipeline.launch", "--jobs", "2", "--cluster", "local",
@@ -522,6 +522,11 @@ def test_fan_out_through_submitit_restores_every_stage_from_the_run_cache(smoke_
     assert int(final.split(": ")[1].split(" stages restored")[0]) >= 3, final  # the demonstrations, both runs
     status = _dvc(repo, "status", "--with-deps", *(f"usv/dvc.yaml:{t}" for t in targets))
     assert "changed" not in status, status
-    for t in targets:
-        run = repo / "models/usv" / t.split("@")[1]
-        assert (run / "policy.pt").is_file(), sorted(p.name for p in run.iterdir())
+    from pipeline.common.params import load_params
+
+    total = load_params(repo / "params.yaml")["usv"]["train"]["total_steps"]
+    for t in targets:  # this run's curve (start and one point), not the smoke run's three records
+        method = t.split("-")[1]
+        curve = json.loads((repo / "models/usv" / t.split("@")[1] / "curve.json").read_text())
+        assert [r["steps"] for r in curve] == [0, total[method]], curve
+        assert all(0.0 <= r["validation"] <= 1.0 and 0.0 <= r["extended"] <= 1.0 for r in curve), curve

@@ -80,8 +80,10 @@ def test_every_lock_is_repaired_by_default_each_with_its_own_backup(tmp_path, mo
     assert not (tmp_path / "usv" / ".dvc").exists()
 
 
-@pytest.mark.parametrize("written", ["", '{"write": {"data/scenes/a.h5": {"pid": 4', '{"read": {}, "write": {}}'])
-def test_an_output_lock_record_cut_short_is_moved_aside_and_dvc_reads_its_record_again(tmp_path, monkeypatch, written):
+@pytest.mark.parametrize("written, whole", [("", False), ('{"write": {"data/scenes/a.h5": {"pid": 4', False),
+                                            ('{"read": {}, "write": {}}', True)])
+def test_an_output_lock_record_cut_short_is_moved_aside_and_dvc_reads_its_record_again(tmp_path, monkeypatch, written,
+                                                                                        whole):
     # DVC rewrites .dvc/tmp/rwlock in place; a kill mid-write leaves it empty or cut, and DVC's own
     # reader (what every `dvc repro` calls first) then refuses it; a whole one is left alone
     from dvc.fs import localfs
@@ -91,7 +93,6 @@ def test_an_output_lock_record_cut_short_is_moved_aside_and_dvc_reads_its_record
     tmp.mkdir(parents=True)
     (tmp / "rwlock").write_text(written)
     monkeypatch.chdir(tmp_path)
-    whole = written.endswith("}}")
     if not whole:
         with pytest.raises(RWLockFileCorruptedError):
             with _edit_rwlock(str(tmp), localfs, False):
