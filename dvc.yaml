@@ -22,6 +22,7 @@ stages:
       - pipeline/nav/algorithms/gail.py
       - pipeline/nav/algorithms/registry.py
       - pipeline/nav/checks.py
+      - pipeline/nav/coverage.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py
@@ -403,6 +404,95 @@ stages:
         - train.env
       outs:
         - evaluations/generalisation/seed${item}
+
+  # The coverage ladder (opt-in: coverage.seeds, [] by default, defines no stage): one schedule
+  # trained at one rung of training targets per scene and scored on the seed's unseen targets.
+  coverage:
+    matrix:
+      seed: ${coverage.seeds}
+      rung: ${coverage.rungs}
+      schedule: ${coverage.schedules}
+    cmd: python -m pipeline.stages.coverage --seed ${item.seed} --rung ${item.rung} --schedule ${item.schedule}
+    deps:
+      - pipeline/stages/coverage.py
+      - pipeline/common/cli.py
+      - pipeline/common/errors.py
+      - pipeline/common/imports.py
+      - pipeline/common/io.py
+      - pipeline/common/layout.py
+      - pipeline/common/params.py
+      - pipeline/common/progress.py
+      - pipeline/common/seeding.py
+      - pipeline/nav/algorithms/a2c.py
+      - pipeline/nav/algorithms/bc.py
+      - pipeline/nav/algorithms/dagger.py
+      - pipeline/nav/algorithms/gail.py
+      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/coverage.py
+      - pipeline/nav/datasets.py
+      - pipeline/nav/env.py
+      - pipeline/nav/evaluation.py
+      - pipeline/nav/inputs.py
+      - pipeline/nav/model.py
+      - pipeline/nav/optim.py
+      - pipeline/nav/quality.py
+      - pipeline/nav/schedule.py
+      - pipeline/nav/splits.py
+      - pipeline/nav/train.py
+      - pipeline/scenes/contract.py
+      - pipeline/scenes/experts.py
+      - pipeline/scenes/graph.py
+      - data/params_checked
+      - data/scenes
+      - data/splits/seed${item.seed}
+      - data/experts
+    params:
+      - scenes.names
+      - coverage
+      - schedules.${item.schedule}
+      - evaluation
+      - train.datasets_seed
+      - train.frames_per_unit
+      - train.samples_per_unit
+      - train.hidden
+      - train.matmul_dtype
+      - train.monitor.seed
+      - train.env
+      - train.drl
+      - train.bc
+      - train.dagger
+      - train.gail
+      - train.log_every_updates
+    outs:
+      - data/coverage/seed${item.seed}/T${item.rung}/${item.schedule}
+
+  # The ladder's table and figure: reports/coverage/seed<seed>/
+  coverage_report:
+    foreach: ${coverage.seeds}
+    do:
+      cmd: python -m pipeline.stages.coverage_report --seed ${item}
+      deps:
+        - pipeline/stages/coverage_report.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/io.py
+        - pipeline/common/layout.py
+        - pipeline/common/params.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/coverage.py
+        - pipeline/nav/ladder.py
+        - pipeline/nav/metrics.py
+        - pipeline/nav/splits.py
+        - pipeline/scenes/graph.py
+        - data/params_checked
+        - data/coverage/seed${item}
+        - evaluations/random/seed${item}
+      params:
+        - coverage
+        - evaluation.max_steps
+      outs:
+        - reports/coverage/seed${item}:
+            cache: false
 
   # The unseen-scene test: train on every scene but unseen_scene.scene, run on that one.
   unseen_scene:

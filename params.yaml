@@ -414,6 +414,18 @@ unseen_scene:
   - 1000
   - 10000
   seed: 0
+coverage:
+  seeds: []
+  rungs:
+  - 5
+  - 20
+  - 80
+  - null
+  schedules:
+  - il1
+  - dagger1
+  - drl1
+  short_cap: 500
 report:
   interval: bootstrap
   bootstrap: 1000

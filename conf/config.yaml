@@ -66,6 +66,19 @@ unseen_scene:
   caps: [1000, 10000]        # scored at each step cap (the study's stated 1,000 and its logs' 10,000)
   seed: 0                    # the evaluation's random generator (a fresh head's init too)
 
+coverage:
+  # The coverage ladder (opt-in; pipeline/nav/coverage.py): for each seed listed, each schedule
+  # trains with each rung's number of training targets per scene (a whole number, a fraction of the
+  # non-evaluation states, null: every one; nested draws) and is scored on that seed's unseen
+  # targets, split by the nearest training target's distance: stages coverage@<seed>-<rung>-<schedule>
+  # and coverage_report@<seed> (reports/coverage/seed<seed>/). [] defines no stage. Cost: one train
+  # stage per rung and schedule without prefix sharing; on 2 cores in float32 about 4 min for an IL
+  # or DAgger rung and 15-20 for a DRL rung at every state, e.g. `coverage.seeds=[0]`.
+  seeds: []
+  rungs: [5, 20, 80, null]
+  schedules: [il1, dagger1, drl1]
+  short_cap: 500             # success is also scored within this many steps
+
 report:
   # 95% intervals: bootstrap (paired hierarchical: seeds, then targets within each seed and scene;
   # with the default single seed it resamples which targets were drawn, the variance that dominates

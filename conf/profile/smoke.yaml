@@ -26,3 +26,9 @@ unseen_scene:
 
 report:
   bootstrap: 50
+
+coverage:                      # the ladder's stages run in the smoke test too: 2 training targets and all
+  seeds: [0]
+  rungs: [2, null]
+  schedules: [il1]
+  short_cap: 100

@@ -34,6 +34,12 @@ def validate(params: dict[str, Any]) -> None:
     from pipeline.nav.unseen_scene import check_unseen_scene
 
     check_unseen_scene(params)
+    from pipeline.nav.coverage import check_coverage
+
+    check_coverage(params)
+    for name in params["coverage"]["schedules"]:
+        parse_schedule(name, schedules[name], frames_per_unit=train.frames_per_unit,
+                       all_scenes=params["scenes"]["names"], samples_per_unit=train.samples_per_unit)
     report = params.get("report") or {}
     check_choice(report.get("interval"), tuple(INTERVALS), "report.interval")
     check_choice(report.get("failures"), FAILURE_READINGS, "report.failures")

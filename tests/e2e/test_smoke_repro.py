@@ -341,6 +341,25 @@ def test_reports_hold_numbers(smoke_repo):
     assert "| pairs within 2x shortest |" in index
 
 
+def test_the_coverage_ladder_runs_as_stages(smoke_repo):
+    # coverage.seeds: [0] in the smoke profile: IL 1 at 2 training targets per scene and at every
+    # state (DVC renders the null rung as None, in the stage's name and its folder), one table
+    repo, out = smoke_repo
+    import pandas as pd
+
+    assert "Running stage 'coverage@0-None-il1'" in out and "Running stage 'coverage_report@0'" in out
+    few = pd.read_csv(repo / "data/coverage/seed0/T2/il1/episodes.csv")
+    every = pd.read_csv(repo / "data/coverage/seed0/TNone/il1/episodes.csv")
+    assert (few.train_targets == 2).all() and (every.train_targets > 2).all()
+    assert list(few[["scene", "target", "start"]].itertuples(index=False)) == \
+        list(every[["scene", "target", "start"]].itertuples(index=False))  # the same trials at every rung
+    assert (few.nearest >= every.nearest).all() and (every.nearest >= 1).all()
+    table = pd.read_csv(repo / "reports/coverage/seed0/ladder.csv", dtype={"T": str})
+    assert list(table["T"]) == ["2", "all", "-"] and table.success.between(0, 1).all()
+    assert "| 2 | il1 | 2-2 |" in (repo / "reports/coverage/seed0/ladder.md").read_text()
+    assert (repo / "reports/coverage/seed0/ladder.png").stat().st_size > 5000
+
+
 def test_usv_report_holds_numbers(smoke_repo):
     repo, _ = smoke_repo
     metrics = json.loads((repo / "reports/usv/metrics.json").read_text())
