@@ -446,9 +446,10 @@ stages:
       - data/scenes
       - data/splits/seed${item.seed}
       - data/experts
+    # not `coverage`: a stage's results depend on its own rung and schedule only, so listing
+    # another seed, rung or schedule reruns nothing (check_params validates the section)
     params:
       - scenes.names
-      - coverage
       - schedules.${item.schedule}
       - evaluation
       - train.datasets_seed
@@ -488,7 +489,9 @@ stages:
         - data/coverage/seed${item}
         - evaluations/random/seed${item}
       params:
-        - coverage
+        - coverage.rungs
+        - coverage.schedules
+        - coverage.short_cap
         - evaluation.max_steps
       outs:
         - reports/coverage/seed${item}:

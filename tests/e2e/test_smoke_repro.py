@@ -358,6 +358,14 @@ def test_the_coverage_ladder_runs_as_stages(smoke_repo):
     assert list(table["T"]) == ["2", "all", "-"] and table.success.between(0, 1).all()
     assert "| 2 | il1 | 2-2 |" in (repo / "reports/coverage/seed0/ladder.md").read_text()
     assert (repo / "reports/coverage/seed0/ladder.png").stat().st_size > 5000
+    # a rung added by override is one new stage: the others do not depend on the list of rungs
+    before = (repo / "params.yaml").read_text()
+    try:
+        write_params(repo / "params.yaml", _smoke("coverage.rungs=[2,null,3]"))
+        changed = set(json.loads(_dvc(repo, "status", "--json")))
+        assert changed == {"check_params", "coverage@0-3-il1", "coverage_report@0"}, sorted(changed)
+    finally:
+        (repo / "params.yaml").write_text(before)
 
 
 def test_usv_report_holds_numbers(smoke_repo):
