@@ -54,19 +54,24 @@ def _pct(x: float) -> str:
     return "-" if not np.isfinite(x) else f"{100 * x:.1f} %"
 
 
-def ladder_markdown(table: pd.DataFrame, *, seed: int, cap: int, short_cap: int, seconds: Mapping[str, float]) -> str:
-    """The ladder as a markdown table (percentages; each band's success with its pairs), the
-    training seconds of each (rung, schedule) from ``seconds`` (keyed ``"<rung>/<schedule>"``)."""
+def ladder_markdown(table: pd.DataFrame, *, cap: int, short_cap: int, seconds: Mapping[str, float],
+                    heldout: Mapping[str, float]) -> str:
+    """The ladder as a markdown table (percentages; each band's success with its pairs), with the
+    held-out BC accuracy (mean over scenes) and training seconds of each (rung, schedule) from
+    ``heldout`` and ``seconds`` (keyed ``"<rung>/<schedule>"``)."""
     head = ["T", "schedule", "training targets / scene", f"success (cap {cap:,})", f"within {short_cap}",
-            "steps / shortest", "SPL", "pairs <= 2x", *[f"nearest {b[2]}" for b in NEAR_BANDS], "train s"]
+            "steps / shortest", "SPL", "pairs <= 2x", *[f"nearest {b[2]}" for b in NEAR_BANDS], "held-out BC acc",
+            "train s"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in table.iterrows():
         bands = [f"{_pct(r[f'success, nearest {b[2]}'])} ({int(r[f'pairs, nearest {b[2]}'])})"
                  if r[f"pairs, nearest {b[2]}"] else "-" for b in NEAR_BANDS]
-        sec = seconds.get(f"{r['T']}/{r['schedule']}")
+        key = f"{r['T']}/{r['schedule']}"
+        sec, acc = seconds.get(key), heldout.get(key)
         cells = [str(r["T"]), str(r["schedule"]), str(r["training targets / scene"]), _pct(r["success"]),
                  _pct(r[f"within {short_cap}"]), f"{r['steps / shortest']:,.1f}", f"{r['SPL']:.3f}",
-                 _pct(r["pairs <= 2x"]), *bands, "-" if sec is None else f"{sec:,.0f}"]
+                 _pct(r["pairs <= 2x"]), *bands, "-" if acc is None else _pct(acc),
+                 "-" if sec is None else f"{sec:,.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -95,14 +100,21 @@ def plot_ladder(records: pd.DataFrame, reference: pd.DataFrame | None, path: Pat
                 d = per_rung.get_group(r)
                 sub = d[(d["nearest"] >= lo) & (d["nearest"] <= (hi if hi is not None else np.inf))]
                 ys.append(100 * sub["success"].mean() if len(sub) else np.nan)
-            ax.plot(xs, ys, "--s", alpha=0.8, label=f"nearest training target {label} steps")
+            line, = ax.plot(xs, ys, "--s", alpha=0.8, label=f"nearest training target {label} steps")
+            for xv, yv, r in zip(xs, ys, rungs):  # how many (scene, target) pairs each point stands for
+                d = per_rung.get_group(r)
+                pairs = d[(d["nearest"] >= lo) & (d["nearest"] <= (hi if hi is not None else np.inf))].groupby(
+                    ["scene", "target"]).ngroups
+                if pairs:
+                    ax.annotate(str(pairs), (xv, yv), textcoords="offset points", xytext=(4, 3), fontsize=6,
+                                color=line.get_color())
         if reference is not None and len(reference):
             ax.axhline(100 * reference["success"].astype(bool).mean(), color="grey", ls=":", label="random walk")
         ax.set_xscale("log")
-        ax.set_title(schedule)
+        ax.set_title(f"{schedule} (numbers: unseen (scene, target) pairs)", fontsize=9)
         ax.set_xlabel("training targets per scene (median over scenes)")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"success on unseen targets within {cap:,} steps (%)")
+    axes[0][0].set_ylabel(f"success on unseen targets (%, cap {cap:,})")
     axes[0][0].set_ylim(-2, 102)
     axes[0][-1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()

@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
 import pandas as pd
 
 from pipeline.common.cli import cli
@@ -29,7 +30,7 @@ def run(seed: int, params: Mapping[str, Any], out: Path, root: Path = Path("."))
     check_coverage(params)
     cfg = get(params, NAME)
     cap, short = int(get(params, "evaluation.max_steps")), int(cfg["short_cap"])
-    frames, seconds = [], {}
+    frames, seconds, heldout = [], {}, {}
     for rung in cfg["rungs"]:
         rung = "None" if rung is None else rung  # as dvc.yaml spells it in the stage's folder
         for schedule in cfg["schedules"]:
@@ -37,7 +38,10 @@ def run(seed: int, params: Mapping[str, Any], out: Path, root: Path = Path("."))
             if not (d / "episodes.csv").exists():
                 raise ConfigError(f"{d}/episodes.csv: missing; run `dvc repro {NAME}@{seed}-{rung}-{schedule}`")
             frames.append(pd.read_csv(d / "episodes.csv", dtype={"rung": str}))
-            seconds[f"{rung_label(parse_rung(rung))}/{schedule}"] = float(json.loads((d / "summary.json").read_text())["train_seconds"])
+            summary = json.loads((d / "summary.json").read_text())
+            key = f"{rung_label(parse_rung(rung))}/{schedule}"
+            seconds[key] = float(summary["train_seconds"])
+            heldout[key] = float(np.mean(list(summary["heldout_accuracy"].values())))
     records = pd.concat(frames, ignore_index=True)
     ref_path = evaluation_dir(REFERENCE, seed, root) / "episodes.csv"
     reference = pd.read_csv(ref_path) if ref_path.exists() else None
@@ -54,9 +58,10 @@ def run(seed: int, params: Mapping[str, Any], out: Path, root: Path = Path("."))
         f"and starts, stochastic policy, cap {cap:,} steps. \"nearest k\": success on the unseen targets whose "
         "nearest training target is k steps away (their (scene, target) pairs in brackets). \"steps / shortest\": "
         "mean over trials, a failure counted at the cap. \"pairs <= 2x\": (scene, target) pairs whose median over "
-        "starts is within twice the shortest path. The random walk ran the same trials (evaluate_reference)." +
+        "starts is within twice the shortest path. \"held-out BC acc\": the greedy action's agreement with the expert "
+        "on samples of the unseen targets, mean over scenes. The random walk ran the same trials (evaluate_reference)." +
         ("" if reference is not None else f" ({ref_path} was not found: no random-walk row.)"), "",
-        ladder_markdown(table, seed=seed, cap=cap, short_cap=short, seconds=seconds),
+        ladder_markdown(table, cap=cap, short_cap=short, seconds=seconds, heldout=heldout),
         "![coverage ladder](ladder.png)", ""])
     with atomic_path(out, directory=True) as tmp:
         write_text(tmp / "ladder.md", text)

@@ -105,8 +105,8 @@ def test_ladder_table_by_hand():
     assert r["success, nearest 1-2"] == 1.0 and r["pairs, nearest 1-2"] == 1
     assert np.isnan(r["success, nearest 3-5"]) and r["pairs, nearest 3-5"] == 0
     assert r["success, nearest 6+"] == 0.5 and r["pairs, nearest 6+"] == 1
-    md = ladder_markdown(t, seed=0, cap=100, short_cap=8, seconds={"5/il1": 12.4})
-    assert "| 5 | il1 | 5-5 | 75.0 % | 50.0 % | 6.2 | 0.500 | 50.0 % | 100.0 % (1) | - | 50.0 % (1) | 12 |" in md
+    md = ladder_markdown(t, cap=100, short_cap=8, seconds={"5/il1": 12.4}, heldout={"5/il1": 0.8125})
+    assert "| 5 | il1 | 5-5 | 75.0 % | 50.0 % | 6.2 | 0.500 | 50.0 % | 100.0 % (1) | - | 50.0 % (1) | 81.2 % | 12 |" in md
 
 
 SCHEDULES = {"il1_drl1": {"phases": [{"algorithm": "il", "budget": {"units": 1}},
