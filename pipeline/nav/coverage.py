@@ -110,7 +110,13 @@ def rung_split(split: Split, num_states: int, rung: int | float | None, seed: in
     evaluation = set(split.eval_targets)
     pool = np.asarray([s for s in range(int(num_states)) if s not in evaluation], np.int64)
     order = np.random.default_rng(derive_seed(seed, NAME, split.scene)).permutation(pool)
-    train = order[:train_target_count(rung, pool.size, split.scene)]
+    try:
+        count = train_target_count(rung, pool.size, split.scene)
+    except ValueError:
+        raise ConfigError(f"coverage.rungs: {rung_label(rung)} training targets for scene {split.scene}, which has "
+                          f"{pool.size} states that are not evaluation targets; expected a whole number 1..{pool.size}, "
+                          "a fraction in (0, 1) or null") from None
+    train = order[:count]
     return Split(scene=split.scene, seed=split.seed, train_targets=sorted(int(t) for t in train),
                  eval_targets=list(split.eval_targets), eval_starts=dict(split.eval_starts))
 

@@ -65,21 +65,24 @@ def run(seed: int, rung_arg: str, schedule_name: str, params: dict[str, Any], *,
                 raise ConfigError(f"{path}: not found; run `dvc repro` for the stages before {NAME}")
     ecfg = get(params, "evaluation")
     datasets_seed = int(get(params, "train.datasets_seed")) + int(seed)
+    scenes, splits = {}, {}
+    for n in names:  # every rung's split first: a rung a scene cannot hold is refused before anything is written
+        scenes[n] = read_scene(scene_file(n, root), load_observation=False, check_distances=False)
+        base = Split.from_dict(json.loads(split_file(n, seed, root).read_text()))
+        splits[n] = rung_split(base, scenes[n].num_states, rung, seed)
     out = rung_dir(seed, rung_arg, schedule_name, root)
     with atomic_path(out, directory=True) as tmp:
         (tmp / "splits").mkdir()
-        scenes, splits, bc_data, tables = {}, {}, [], {}
+        bc_data, tables = [], {}
         for n in names:
-            scene = read_scene(scene_file(n, root), load_observation=False, check_distances=False)
-            base = Split.from_dict(json.loads(split_file(n, seed, root).read_text()))
-            split = rung_split(base, scene.num_states, rung, seed)
+            scene, split = scenes[n], splits[n]
             write_json(tmp / "splits" / f"{n}.json", split.to_dict())
             table = read_table(expert_file(n, root))
             # the datasets stage's draw, over this rung's training targets
             bc_data.append(build_bc_dataset(n, scene.graph, table.targets, table.distance, table.optimal_actions,
                                             np.asarray(split.train_targets, np.int64),
                                             np.random.default_rng(derive_seed(datasets_seed, "datasets", n))))
-            scenes[n], splits[n], tables[n] = scene, split, table
+            tables[n] = table
         train_set = load_scene_set(names, root / SCENES, tmp / "splits", root / EXPERTS)
         t0 = time.perf_counter()
         resume = resume_file(f"{NAME}-T{rung_arg}-{schedule_name}", seed, root)

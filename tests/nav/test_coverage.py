@@ -39,7 +39,8 @@ def test_rungs_keep_the_evaluation_trials_and_nest_their_training_targets():
     assert rungs[None].train_targets == [0, 1, 2, 4, 5, 6, 8, 9, 10, 11]
     assert rung_split(base, 12, 5, seed=4) == rungs[5]  # seeded
     assert rung_split(base, 12, 5, seed=5).train_targets != rungs[5].train_targets
-    with pytest.raises(ValueError, match="num_train_targets = 11; expected a whole number 1..10"):
+    with pytest.raises(ConfigError, match="coverage.rungs: 11 training targets for scene s, which has 10 states "
+                                          "that are not evaluation targets; expected a whole number 1..10"):
         rung_split(base, 12, 11, seed=4)
 
 
@@ -180,4 +181,7 @@ def test_the_stage_refuses_a_rung_or_schedule_the_config_does_not_list(tmp_path)
         coverage_stage.run(0, "7", "il1_drl1", params, root=tmp_path)
     with pytest.raises(ConfigError, match="--schedule il1: not one of coverage.schedules"):
         coverage_stage.run(0, "3", "il1", params, root=tmp_path)
+    params["coverage"]["rungs"] = [3, 100]  # more than the grid g has (24 states, 2 of them evaluation targets)
+    with pytest.raises(ConfigError, match="coverage.rungs: 100 training targets for scene g, which has 22 states"):
+        coverage_stage.run(0, "100", "il1_drl1", params, root=tmp_path)
     assert not (tmp_path / "data/coverage").exists()
