@@ -72,8 +72,8 @@ coverage:
   # non-evaluation states, null: every one; nested draws) and is scored on that seed's unseen
   # targets, split by the nearest training target's distance: stages coverage@<seed>-<rung>-<schedule>
   # and coverage_report@<seed> (reports/coverage/seed<seed>/). [] defines no stage. Cost: one train
-  # stage per rung and schedule without prefix sharing; on 2 cores in float32 about 4 min for an IL
-  # or DAgger rung and 15-20 for a DRL rung at every state, e.g. `coverage.seeds=[0]`.
+  # stage per rung and schedule without prefix sharing; on 2 cores in float32 (an AMD EPYC) about
+  # 3 min for an IL or DAgger rung and 17-20 for a DRL rung, e.g. `coverage.seeds=[0]`.
   seeds: []
   rungs: [5, 20, 80, null]
   schedules: [il1, dagger1, drl1]
