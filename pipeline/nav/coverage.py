@@ -61,7 +61,7 @@ def rung_label(rung: int | float | None) -> str:
 
 
 def rung_dir(seed: int, rung: Any, schedule: str, root: str | Path = ".") -> Path:
-    """The stage's output folder; ``rung`` exactly as dvc.yaml spells it (``${item.rung}``)."""
+    """The stage's output folder; ``rung`` as dvc.yaml renders ``${item.rung}`` (a null rung: ``None``)."""
     return Path(root) / COVERAGE / f"seed{int(seed)}" / f"T{rung}" / schedule
 
 
@@ -127,9 +127,9 @@ def nearest_training_target(graph: np.ndarray, split: Split) -> dict[int, int]:
     from pipeline.scenes.graph import distances_to
 
     train = np.asarray(split.train_targets, np.int64)
+    dist = distances_to(graph, split.eval_targets)  # one BFS pass: every state to each evaluation target
     out = {}
-    for target in split.eval_targets:
-        steps = distances_to(graph, [int(target)])[0][train]  # from each training target to this one
-        steps = steps[steps > 0]
+    for target, row in zip(split.eval_targets, dist):
+        steps = row[train][row[train] > 0]  # from each training target that reaches it
         out[int(target)] = int(steps.min()) if steps.size else -1
     return out

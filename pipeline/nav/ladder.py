@@ -5,7 +5,7 @@ the nearest training target lies from the unseen one."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
@@ -14,7 +14,14 @@ NEAR_BANDS = ((1, 2, "1-2"), (3, 5, "3-5"), (6, None, "6+"))
 """steps from the nearest training target to an unseen one, the bands the ladder splits success by"""
 
 
-def ladder_table(records: pd.DataFrame, *, cap: int, short_cap: int, order: Sequence[str] = ()) -> pd.DataFrame:
+def in_band(records: pd.DataFrame, lo: int, hi: int | None) -> pd.DataFrame:
+    """The trials whose unseen target's nearest training target is ``lo``..``hi`` steps away
+    (``hi`` None: no upper bound)."""
+    near = records["nearest"]
+    return records[(near >= lo) & (near <= (np.inf if hi is None else hi))]
+
+
+def ladder_table(records: pd.DataFrame, *, cap: int, short_cap: int) -> pd.DataFrame:
     """One row per (rung, schedule) of ``records`` (the coverage stages' trials: columns rung,
     schedule, seed, scene, target, start, steps, success, shortest, nearest, train_targets) and
     one per reference policy (rung ``-``, no nearest): training targets per scene (min-max),
@@ -37,17 +44,11 @@ def ladder_table(records: pd.DataFrame, *, cap: int, short_cap: int, order: Sequ
             "pairs <= 2x": float(per_target(g)["pair_within"].mean()),
         }
         for lo, hi, label in NEAR_BANDS:
-            near = g["nearest"]
-            sub = g[(near >= lo) & (near <= (hi if hi is not None else np.inf))]
+            sub = in_band(g, lo, hi)
             row[f"success, nearest {label}"] = float(sub["success"].mean()) if len(sub) else float("nan")
             row[f"pairs, nearest {label}"] = int(sub.groupby(["scene", "target"]).ngroups)
         rows.append(row)
-    out = pd.DataFrame(rows)
-    if order and len(out):
-        rank = {s: i for i, s in enumerate(order)}
-        out = out.assign(_k=out["schedule"].map(lambda s: rank.get(s, len(rank)))).sort_values(
-            ["_k"], kind="stable").drop(columns="_k").reset_index(drop=True)
-    return out
+    return pd.DataFrame(rows)
 
 
 def _pct(x: float) -> str:
@@ -95,16 +96,11 @@ def plot_ladder(records: pd.DataFrame, reference: pd.DataFrame | None, path: Pat
         xs = [x[r] for r in rungs]
         ax.plot(xs, [100 * per_rung.get_group(r)["success"].mean() for r in rungs], "k-o", label="all unseen targets")
         for lo, hi, label in NEAR_BANDS:
-            ys = []
-            for r in rungs:
-                d = per_rung.get_group(r)
-                sub = d[(d["nearest"] >= lo) & (d["nearest"] <= (hi if hi is not None else np.inf))]
-                ys.append(100 * sub["success"].mean() if len(sub) else np.nan)
+            subs = [in_band(per_rung.get_group(r), lo, hi) for r in rungs]
+            ys = [100 * sub["success"].mean() if len(sub) else np.nan for sub in subs]
             line, = ax.plot(xs, ys, "--s", alpha=0.8, label=f"nearest training target {label} steps")
-            for xv, yv, r in zip(xs, ys, rungs):  # how many (scene, target) pairs each point stands for
-                d = per_rung.get_group(r)
-                pairs = d[(d["nearest"] >= lo) & (d["nearest"] <= (hi if hi is not None else np.inf))].groupby(
-                    ["scene", "target"]).ngroups
+            for xv, yv, sub in zip(xs, ys, subs):  # how many (scene, target) pairs each point stands for
+                pairs = sub.groupby(["scene", "target"]).ngroups
                 if pairs:
                     ax.annotate(str(pairs), (xv, yv), textcoords="offset points", xytext=(4, 3), fontsize=6,
                                 color=line.get_color())

@@ -32,7 +32,6 @@ def run(seed: int, params: Mapping[str, Any], out: Path, root: Path = Path("."))
     cap, short = int(get(params, "evaluation.max_steps")), int(cfg["short_cap"])
     frames, seconds, heldout = [], {}, {}
     for rung in cfg["rungs"]:
-        rung = "None" if rung is None else rung  # as dvc.yaml spells it in the stage's folder
         for schedule in cfg["schedules"]:
             d = rung_dir(seed, rung, schedule, root)
             if not (d / "episodes.csv").exists():
