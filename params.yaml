@@ -57,7 +57,7 @@ train:
     goal_reward: 10.0
     step_reward: -0.01
     collision_penalty: 0.0
-    progress_reward: 0.1
+    progress_reward: 0.0
     max_episode_steps: 5000
   drl:
     num_envs_per_scene: 512

@@ -35,9 +35,10 @@ env:
   goal_reward: 10.0                   # original
   step_reward: -0.01                  # original
   collision_penalty: 0.0              # original: none
-  # original: none. 0.1: DRL learns its training targets at every state (ratio 41.6 -> 2.1 in 2 units,
-  # benchmarks/coverage_ladder.md); without it DRL 1 only walks better than at random. Potential-based.
-  progress_reward: 0.1                # > 0 adds this times the step's decrease in steps-to-target (Habitat's DistanceToGoalReward)
+  # original: none (the study's sparse reward, the default). 0.1 makes DRL learn its training
+  # targets (ratio 41.6 -> 2.1 in 2 units) but loop on unseen ones: DRL 1 67.0 % of the unseen-target
+  # trials at the 10,000 cap against 99.6 % with none (EPYC, seed 0; benchmarks/coverage_ladder.md).
+  progress_reward: 0.0                # > 0 adds this times the step's decrease in steps-to-target (Habitat's DistanceToGoalReward)
   max_episode_steps: 5000             # original training cap
 drl:
   # Chosen by measured time-to-quality (benchmarks/drl_sweep.md); Zhu's exact flags: train=zhu.

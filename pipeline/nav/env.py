@@ -10,7 +10,7 @@ reachable and not yet reached (as the original ``reset`` does).
 A step is a lookup: ``next = succ[state, action]``; a blocked move (``-1`` in the graph)
 leaves the agent in place. Reward: ``goal_reward`` (+10) on reaching the target, otherwise
 ``step_reward`` (-0.01) plus ``collision_penalty`` (default 0) if the move was blocked, plus
-``progress_reward`` (default 0.1; the original: none) times the step's decrease in the distance to the target. The
+``progress_reward`` (default 0: none, as the original) times the step's decrease in the distance to the target. The
 episode ends at the target or after ``max_episode_steps``; finished agents are reset in the same
 call. The 4-frame history is kept as state indices (B, 4), oldest first; at reset it is the
 start state four times and each step shifts in the newest state.
@@ -129,11 +129,12 @@ class EnvConfig:
     """reward of every other step (original: -0.01)"""
     collision_penalty: float = 0.0
     """added to the reward of a blocked move (original: none)"""
-    progress_reward: float = 0.1
+    progress_reward: float = 0.0
     """times the decrease in the distance to the target (in steps, turns included) added to every
     step's reward, as Habitat's ``DistanceToGoalReward`` (original: none, ``train=zhu``). A
     difference of potentials, so it changes how fast DRL finds the target, not which policy is
-    best; with every state as a training target DRL does not learn its targets without it"""
+    best. With every state as a training target DRL learns its training targets only with it, and
+    then loops on unseen ones (default: none, the study's reward)"""
     max_episode_steps: int = 5000
     """training episode cap; the original ends an episode after 5,000 steps"""
 

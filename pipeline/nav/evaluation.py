@@ -270,7 +270,7 @@ def _unique_first(miss: torch.Tensor, row: torch.Tensor) -> tuple[torch.Tensor, 
     hit = uniq[pos] == row
     first = torch.empty(uniq.numel(), dtype=torch.int64)
     agents = torch.nonzero(hit).squeeze(1)
-    first.scatter_(0, pos[agents].flip(0), agents.flip(0))  # lowest agent index wins
+    first.scatter_(0, pos[agents].flip(0), agents.flip(0))  # one of the agents per row (which one is unspecified; equal rows are equal inputs)
     return uniq, first
 
 
