@@ -430,4 +430,4 @@ report:
   interval: bootstrap
   bootstrap: 1000
   failures: cap
-  aggregation: arithmetic
+  aggregation: geometric

@@ -86,4 +86,4 @@ report:
   interval: bootstrap
   bootstrap: 1000            # resamples for interval: bootstrap
   failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both
-  aggregation: arithmetic    # arithmetic (the study's: ratios to DRL 1 averaged; claims by separated intervals) | geometric (log ratios, paired per-seed claims; the arithmetic table beside)
+  aggregation: geometric     # geometric (log ratios, intervals by report.interval, paired per-seed claims; the arithmetic table beside) | arithmetic (the study's: ratios to DRL 1 averaged; claims by separated intervals)

@@ -149,6 +149,32 @@ def _paired_over_targets(grid: np.ndarray, other: np.ndarray) -> tuple[np.ndarra
     return _over_targets(np.where(both, grid, np.nan)), _over_targets(np.where(both, other, np.nan))
 
 
+def _resampled(grid: np.ndarray, n_boot: int, seed: int):
+    """The paired hierarchical bootstrap: ``n_boot`` resamples of ``grid`` [schedule, seed, scene,
+    target], each drawing the seeds with replacement, then within each drawn seed and scene its
+    targets with replacement; every schedule gets the same draws (they were trained and evaluated on
+    the same seeds, scenes and targets). With a single seed it resamples which targets were drawn."""
+    rng = np.random.default_rng(seed)
+    n_seed, n_scene = grid.shape[1], grid.shape[2]
+    valid = [[np.flatnonzero(~np.isnan(grid[:, k, c]).all(0)) for c in range(n_scene)] for k in range(n_seed)]
+    for _ in range(n_boot):
+        g = np.full_like(grid, np.nan)
+        for kk, k in enumerate(rng.integers(0, n_seed, size=n_seed)):
+            for c in range(n_scene):
+                v = valid[k][c]
+                if v.size:
+                    g[:, kk, c, :v.size] = grid[:, k, c, v[rng.integers(0, v.size, size=v.size)]]
+        yield g
+
+
+def _quantile_interval(draws: np.ndarray, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """The percentile interval of bootstrap ``draws`` over their first axis (NaN draws left out)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        lo, hi = np.nanquantile(draws, [0.5 - level / 2, 0.5 + level / 2], axis=0)
+    return lo, hi
+
+
 def _nanmean(x: np.ndarray, axis: int) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -197,27 +223,16 @@ def normalised(df: pd.DataFrame, baseline: str = BASELINE, *, interval: str = "t
             for c in range(len(scenes)):
                 per_scene[i, c] = t_interval(ratio[i, :, c, STATS.index("mean")])
     else:
-        rng = np.random.default_rng(seed)
-        n_seed, n_scene = grid.shape[1], grid.shape[2]
-        valid = [[np.flatnonzero(~np.isnan(grid[:, k, c]).all(0)) for c in range(n_scene)] for k in range(n_seed)]
         draws_t = np.empty((n_boot, len(scheds), len(STATS)))
-        draws_s = np.empty((n_boot, len(scheds), n_scene))
-        for r in range(n_boot):
-            g = np.full_like(grid, np.nan)
-            for kk, k in enumerate(rng.integers(0, n_seed, size=n_seed)):
-                for c in range(n_scene):
-                    v = valid[k][c]
-                    if v.size:
-                        g[:, kk, c, :v.size] = grid[:, k, c, v[rng.integers(0, v.size, size=v.size)]]
+        draws_s = np.empty((n_boot, len(scheds), grid.shape[2]))
+        for r, g in enumerate(_resampled(grid, n_boot, seed)):
             rr = _within_seed(g, b)
             draws_t[r] = _nanmean(_nanmean(rr, 2), 1)
             draws_s[r] = _nanmean(rr[..., STATS.index("mean")], 1)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            table[..., 0] = _nanmean(per_seed, 1)
-            table[..., 1], table[..., 2] = np.nanquantile(draws_t, [0.025, 0.975], axis=0)
-            per_scene[..., 0] = _nanmean(ratio[..., STATS.index("mean")], 1)
-            per_scene[..., 1], per_scene[..., 2] = np.nanquantile(draws_s, [0.025, 0.975], axis=0)
+        table[..., 0] = _nanmean(per_seed, 1)
+        table[..., 1], table[..., 2] = _quantile_interval(draws_t)
+        per_scene[..., 0] = _nanmean(ratio[..., STATS.index("mean")], 1)
+        per_scene[..., 1], per_scene[..., 2] = _quantile_interval(draws_s)
     seeds_used = {s: int(np.isfinite(per_seed[i, :, STATS.index("mean")]).sum()) for i, s in enumerate(scheds)}
     return {"schedules": scheds, "scenes": scenes, "seeds_used": seeds_used, "table": table,
             "per_scene": per_scene, "zero_denominators": zero}
@@ -293,9 +308,13 @@ AGGREGATIONS = ("arithmetic", "geometric")
 """``arithmetic``: Table 1 as the study computes it (ratios to DRL 1 averaged, t-interval over
 seeds; claims by non-overlapping intervals); ``geometric``: ratios on the log scale and paired claims"""
 
-GEOMETRIC_INTERVAL = ("geometric mean over seeds of each seed's mean over scenes of log(schedule / DRL 1), "
-                      "Student-t 95% interval over seeds on the log scale (n - 1 degrees of freedom), shown as "
-                      "ratios x 100")
+GEOMETRIC_INTERVALS = {
+    "t": "geometric mean over seeds of each seed's mean over scenes of log(schedule / DRL 1), Student-t 95% "
+         "interval over seeds on the log scale (n - 1 degrees of freedom), shown as ratios x 100",
+    "bootstrap": "geometric mean over seeds of each seed's mean over scenes of log(schedule / DRL 1), paired "
+                 "hierarchical bootstrap 95% interval of it (seeds, then targets within each seed and scene) on the "
+                 "log scale, shown as ratios x 100",
+}
 
 
 def _log(x: np.ndarray) -> np.ndarray:
@@ -311,25 +330,49 @@ def _log_ratios(grid: np.ndarray, b: int) -> np.ndarray:
     return _log(mine) - _log(base)
 
 
-def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *,
-                     failures: str = "cap") -> tuple[float, float, float, int]:
+def _paired_log_differences(grid: np.ndarray, b: int) -> np.ndarray:
+    """Per seed, the mean over scenes of log(schedule's stat / schedule ``b``'s) [schedule, seed, stat]."""
+    return _nanmean(_log_ratios(grid, b), 2)
+
+
+def _log_cells(grid: np.ndarray, b: int, interval: str, n_boot: int, seed: int) -> np.ndarray:
+    """(mean, lo, hi) over seeds of :func:`_paired_log_differences` [schedule, stat, 3], the interval by
+    ``interval`` (:data:`GEOMETRIC_INTERVALS`)."""
+    if interval not in GEOMETRIC_INTERVALS:
+        raise ValueError(f"report.interval: {interval!r}; valid: {', '.join(GEOMETRIC_INTERVALS)}")
+    per_seed = _paired_log_differences(grid, b)
+    if interval == "t":
+        return np.array([[t_interval(per_seed[i, :, j]) for j in range(per_seed.shape[2])]
+                         for i in range(per_seed.shape[0])]).reshape(per_seed.shape[0], per_seed.shape[2], 3)
+    draws = np.stack([_nanmean(_paired_log_differences(g, b), 1) for g in _resampled(grid, n_boot, seed)])
+    cells = np.empty(per_seed.shape[:1] + per_seed.shape[2:] + (3,))
+    cells[..., 0] = _nanmean(per_seed, 1)
+    cells[..., 1], cells[..., 2] = _quantile_interval(draws)
+    return cells
+
+
+def paired_log_ratio(df: pd.DataFrame, a: str, b: str, stat: str = "mean", *, failures: str = "cap",
+                     interval: str = "t", n_boot: int = 1000, seed: int = 0) -> tuple[float, float, float, int]:
     """The paired comparison of schedules ``a`` and ``b``: for each seed, the mean over scenes of
     log(a's ``stat`` / b's ``stat``) on the same seed and scene (both trained and evaluated on the
-    same split, and over the targets both have a value for), then the mean and Student-t 95%
-    interval of those per-seed values, and the number of seeds. exp() of the three is the
-    geometric-mean ratio a / b and its interval."""
+    same split, and over the targets both have a value for), then the mean over seeds and its 95%
+    interval (``interval``: Student-t over seeds, or the paired hierarchical bootstrap of seeds and
+    targets), and the number of seeds. exp() of the three is the geometric-mean ratio a / b and its
+    interval."""
     scheds, _, _, grid = _target_grid(df, failures)
     if a not in scheds or b not in scheds:
         return float("nan"), float("nan"), float("nan"), 0
-    d = _nanmean(_log_ratios(grid[[scheds.index(a), scheds.index(b)]], 1)[0, ..., STATS.index(stat)], 1)  # [seed]
-    m, lo, hi = t_interval(d)
-    return m, lo, hi, int(np.isfinite(d).sum())
+    pair = grid[[scheds.index(a), scheds.index(b)]]
+    m, lo, hi = _log_cells(pair, 1, interval, n_boot, seed)[0, STATS.index(stat)]
+    n = int(np.isfinite(_paired_log_differences(pair, 1)[0, :, STATS.index(stat)]).sum())
+    return float(m), float(lo), float(hi), n
 
 
 def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Sequence[str] | None = None,
-                     failures: str = "cap") -> pd.DataFrame:
+                     failures: str = "cap", interval: str = "t", n_boot: int = 1000, seed: int = 0) -> pd.DataFrame:
     """Table 1 on the log scale, in :func:`table1`'s columns: each cell 100 x exp of the mean over
-    seeds of :func:`paired_log_ratio` against ``baseline``, its interval likewise; ``seeds``: seeds
+    seeds of :func:`paired_log_ratio` against ``baseline``, its interval likewise (``interval``,
+    :data:`GEOMETRIC_INTERVALS`; the bootstrap draws once for every schedule); ``seeds``: seeds
     with a value; ``failure_rate`` as in :func:`table1`. ``attrs``: ``interval`` (the method) and
     ``dropped``: the (schedule, seed, scene, stat) cells left out for a missing or zero value on
     either side, which :func:`table1` names only for the baseline's zeros."""
@@ -341,7 +384,7 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
     diff = _log_ratios(grid, b)                                   # [sched, seed, scene, stat]
     per_seed = _nanmean(diff, 2)                                  # [sched, seed, stat]
     table = pd.DataFrame(index=pd.Index(scheds, name="schedule"))
-    cells = np.array([[t_interval(per_seed[i, :, j]) for j in range(len(STATS))] for i in range(len(scheds))])
+    cells = _log_cells(grid, b, interval, n_boot, seed)           # [sched, stat, (mean, lo, hi)]
     for j, stat in enumerate(STATS):
         table[stat] = 100.0 * np.exp(cells[:, j, 0])
     for j, stat in enumerate(STATS):
@@ -355,7 +398,7 @@ def geometric_table1(df: pd.DataFrame, baseline: str = BASELINE, *, order: Seque
                if present[i, k, c].any() and present[b, k, c].any()]
     if order is not None:
         table = table.reindex([s for s in order if s in table.index])
-    table.attrs["interval"] = GEOMETRIC_INTERVAL
+    table.attrs["interval"] = GEOMETRIC_INTERVALS[interval]
     table.attrs["dropped"] = dropped
     table.attrs["cap_bound"] = cap_bound_share(df, baseline, failures).reindex(table.index)
     return table

@@ -306,21 +306,30 @@ def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[
     return out
 
 
-PAIRED_RULE = (
-    "Verdicts, paired: for each seed, the mean over scenes of log(first / second schedule) on the same "
-    "seed, scene and targets; a Student-t 95% interval over seeds of those values, shown as the "
-    "geometric-mean ratio first / second [interval]. **reproduced** when the interval lies wholly on "
-    "the study's side of 1, **not reproduced** when wholly on the other side, **inconclusive** when it "
-    "holds 1 (or there are fewer than two seeds); for \"close to\", reproduced when it lies within "
-    "[0.85, 1.15], not reproduced when wholly outside, else inconclusive.")
+PAIRED_INTERVALS = {"t": "a Student-t 95% interval over seeds of those values",
+                    "bootstrap": "a paired hierarchical bootstrap 95% interval of their mean (seeds, then targets "
+                                 "within each seed and scene)"}
 
 
-def paired_claims(records: pd.DataFrame, *, failures: str = "cap") -> list[dict[str, str]]:
-    """Each claim with a paired verdict (:data:`PAIRED_RULE`) from
+def paired_rule(interval: str = "t") -> str:
+    """The paired verdicts' rule, in words, for the interval method ``interval``."""
+    return ("Verdicts, paired: for each seed, the mean over scenes of log(first / second schedule) on the same "
+            f"seed, scene and targets; {PAIRED_INTERVALS[interval]}, shown as the geometric-mean ratio "
+            "first / second [interval]. **reproduced** when the interval lies wholly on the study's side of 1, "
+            "**not reproduced** when wholly on the other side, **inconclusive** when it holds 1 or there are fewer "
+            "than two seeds (one seed's interval covers which targets were drawn, not how training varies: one "
+            "DRL seed moved by 21 points of success between two CPUs); for \"close to\", reproduced when it lies "
+            "within [0.85, 1.15], not reproduced when wholly outside, else inconclusive.")
+
+
+
+def paired_claims(records: pd.DataFrame, *, failures: str = "cap", interval: str = "t",
+                  n_boot: int = 1000) -> list[dict[str, str]]:
+    """Each claim with a paired verdict (:func:`paired_rule`) from
     :func:`pipeline.nav.metrics.paired_log_ratio`, or "not run"."""
     out = []
     for a, b, stat, text, study, less in CLAIMS:
-        m, lo, hi, n = paired_log_ratio(records, a, b, stat, failures=failures)
+        m, lo, hi, n = paired_log_ratio(records, a, b, stat, failures=failures, interval=interval, n_boot=n_boot)
         if n == 0:
             out.append({"claim": text, "study": study, "ours": "-", "verdict": "not run"})
             continue
@@ -397,10 +406,15 @@ READINGS = {"cap": "a failed trial counts at the step cap (as the study most lik
 TABLE1_INTRO = ("Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same seed = 100, "
                 "then averaged over scenes; the study's value beside each cell; the interval method is named under "
                 "each table.")
-GEOMETRIC_INTRO = ("Geometric mean over seeds [95% interval] (`report.aggregation: geometric`): for each seed, the "
-                   "mean over scenes of log(schedule / DRL 1's same seed and scene), then a t-interval over seeds on "
-                   "that scale, shown as ratios x 100 (DRL 1 = 100); the study's (arithmetic) value beside each "
-                   "cell; our arithmetic reading follows. Figure 4 stays arithmetic.")
+def geometric_intro(interval: str = "t") -> str:
+    """Table 1's opening sentence on the log scale, for the interval method ``interval``."""
+    how = {"t": "a t-interval over seeds", "bootstrap": "a paired hierarchical bootstrap interval (seeds, then "
+           "targets within each seed and scene)"}[interval]
+    return ("Geometric mean over seeds [95% interval] (`report.aggregation: geometric`): for each seed, the "
+            f"mean over scenes of log(schedule / DRL 1's same seed and scene), then {how} on "
+            "that scale, shown as ratios x 100 (DRL 1 = 100); the study's (arithmetic) value beside each "
+            "cell; our arithmetic reading follows. Figure 4 stays arithmetic.")
+
 
 
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,

@@ -66,9 +66,10 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
     arithmetic = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=reading)
     fig4 = rp.figure4_data(records, interval=interval, n_boot=n_boot, failures=reading)
     if aggregation == "geometric":  # the log scale leads; the arithmetic table is shown beside it
-        table = geometric_table1(records, BASELINE, order=order, failures=reading)
-        table_other = geometric_table1(records, BASELINE, order=order, failures=other)
-        claims = rp.paired_claims(records, failures=reading)
+        table = geometric_table1(records, BASELINE, order=order, failures=reading, interval=interval, n_boot=n_boot)
+        table_other = geometric_table1(records, BASELINE, order=order, failures=other, interval=interval,
+                                       n_boot=n_boot)
+        claims = rp.paired_claims(records, failures=reading, interval=interval, n_boot=n_boot)
     else:
         table = arithmetic
         table_other = table1(records, BASELINE, interval=interval, n_boot=n_boot, seed=0, order=order, failures=other)
@@ -149,7 +150,7 @@ def run(params: Mapping[str, Any], root: Path, out: Path) -> dict[str, Any]:
         index = render_index(params, facts, phases, summaries, t1_md, abs_md, claims, gen_md, len(gen) > 0,
                              bool(traces), time.perf_counter() - t0, has_curves=len(curves) > 0, nov_md=nov_md,
                              alike_md=alike_md, unseen_md=unseen_md,
-                             **({"table_intro": rp.GEOMETRIC_INTRO, "claims_rule": rp.PAIRED_RULE}
+                             **({"table_intro": rp.geometric_intro(interval), "claims_rule": rp.paired_rule(interval)}
                                 if aggregation == "geometric" else {}))
         (tmp / "index.md").write_text(index)
     # Everything is written; now move the files into reports/ (which also holds other stages'

@@ -309,6 +309,9 @@ def test_reports_hold_numbers(smoke_repo):
     assert (records.steps >= records.shortest).all() and records.success.any()
     index = (repo / "reports/index.md").read_text()
     assert "Table 1" in index and "IL 2 beats DRL 2" in index
+    # the default reading: the log scale with its bootstrap interval, paired claims, the arithmetic beside
+    assert "`report.aggregation: geometric`" in index and "paired hierarchical bootstrap interval" in index
+    assert "Verdicts, paired" in index and "The arithmetic reading" in index
     for png in ("figure4.png", "generalisation.png", "trajectories.png", "learning_curves.png"):
         assert (repo / "reports" / png).stat().st_size > 5000
     phases = json.loads((repo / "models/nav/il1_drl1/seed0/phases.json").read_text())

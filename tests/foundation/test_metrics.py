@@ -202,6 +202,38 @@ def test_paired_claims_decide_where_marginal_intervals_overlap():
     flipped = df.assign(schedule=df.schedule.replace({"il2": "drl2", "drl2": "il2"}))
     assert {c["claim"]: c for c in paired_claims(flipped)}[beats]["verdict"] == "not reproduced"
     assert {c["verdict"] for c in paired_claims(df[df.seed == 0]) if c["ours"] != "-"} == {"inconclusive"}
+    # the bootstrap decides the same; over one seed its interval exists, and still decides nothing
+    boot = {c["claim"]: c for c in paired_claims(df, interval="bootstrap", n_boot=200)}
+    assert boot[beats]["verdict"] == "reproduced" and "0.80 [0.80, 0.80] (3 seeds)" in boot[beats]["ours"]
+    one = {c["claim"]: c for c in paired_claims(df[df.seed == 0], interval="bootstrap", n_boot=200)}
+    assert one[beats]["verdict"] == "inconclusive" and "[0.80, 0.80] (1 seed)" in one[beats]["ours"]
+
+
+def test_geometric_bootstrap_resamples_targets_within_a_seed_and_is_paired():
+    """The log scale's bootstrap: with one seed it resamples the targets of each scene. Where every
+    target's ratio is the same (IL 2 = 2 x DRL 1 on each), every resample gives log 2, so the
+    interval is the point; where the ratio differs by target, the interval holds the point and lies
+    within the range of one-target ratios, while the t-interval over one seed is no interval. The
+    percentile bootstrap of the mean over seeds of the arithmetic path draws the same resamples."""
+    from pipeline.nav.metrics import _resampled, geometric_table1, paired_log_ratio
+
+    same = pd.DataFrame(_records("drl1", 0, "a", [10, 20, 30]) + _records("il2", 0, "a", [20, 40, 60]))
+    g = geometric_table1(same, "drl1", interval="bootstrap", n_boot=200)
+    assert (g.loc["il2", "mean"], g.loc["il2", "mean_lo"], g.loc["il2", "mean_hi"]) == pytest.approx((200, 200, 200))
+    assert "bootstrap" in g.attrs["interval"]
+    assert np.isnan(geometric_table1(same, "drl1").loc["il2", "mean_lo"])  # t over one seed: none
+    # per-target ratios 1, 2, 4 (failures would be at the cap; these all succeed)
+    mixed = pd.DataFrame(_records("drl1", 0, "a", [10, 20, 20]) + _records("il2", 0, "a", [10, 40, 80]))
+    m, lo, hi, n = paired_log_ratio(mixed, "il2", "drl1", "mean", interval="bootstrap", n_boot=500)
+    assert m == pytest.approx(np.log((10 + 40 + 80) / (10 + 20 + 20))) and n == 1
+    assert np.log(1.0) <= lo < m < hi <= np.log(4.0)
+    # the same seed gives the same draws; a different one, other draws
+    assert paired_log_ratio(mixed, "il2", "drl1", interval="bootstrap", n_boot=500) == (m, lo, hi, n)
+    grid = np.arange(12, dtype=float).reshape(2, 1, 1, 6)
+    a, b = next(_resampled(grid, 1, 0)), next(_resampled(grid, 1, 1))
+    assert np.array_equal(a[0] + 6, a[1]) and not np.array_equal(a, b)  # both schedules, one draw
+    with pytest.raises(ValueError, match="report.interval"):
+        geometric_table1(same, "drl1", interval="jackknife")
 
 
 @pytest.mark.parametrize("factors,expected", [((1.04, 1.06, 1.05), "reproduced"), ((1.5, 1.6, 1.7), "not reproduced"),
