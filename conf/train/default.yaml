@@ -1,7 +1,7 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 # train@<schedule>-<seed> for each. One seed by default: on 2 cores a seed's 9 schedules train in
-# 52 min in float32 (an Intel Xeon, 2026-12-19; plus about 19 min of monitoring), about 25 with bfloat16 units;
+# 60 min in float32 (an AMD EPYC, 2026-12-22; plus about 15 min of monitoring), about 25 with bfloat16 units;
 # `train.seeds=[0,1,2]` for intervals over seeds.
 seeds: [0]
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
