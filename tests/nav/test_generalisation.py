@@ -58,15 +58,15 @@ def test_generalisation_records_on_tiny_scenes_carry_every_category_and_both_cap
 
 
 def test_returns_follow_the_training_rewards():
-    """+10 on the reaching step and -0.01 on the others (the original's rewards); collisions and
-    progress when set, as the default's progress term (0.1 per step of distance gained)."""
+    """+10 on the reaching step and -0.01 on the others (the original's rewards, the default);
+    collisions and progress when set (a progress term of 0.1 per step of distance gained)."""
     from pipeline.nav.env import EnvConfig, episode_return
 
     steps, success = np.array([1, 5, 7]), np.array([True, True, False])
     coll, d0, d1 = np.array([0, 2, 3]), np.array([1, 4, 6]), np.array([0, 0, 2])
-    r = episode_return(EnvConfig(progress_reward=0.0), steps, success, coll, d0, d1)
-    assert r.tolist() == pytest.approx([10.0, 10.0 - 0.04, -0.07])
     r = episode_return(EnvConfig(), steps, success, coll, d0, d1)
+    assert r.tolist() == pytest.approx([10.0, 10.0 - 0.04, -0.07])
+    r = episode_return(EnvConfig(progress_reward=0.1), steps, success, coll, d0, d1)
     assert r.tolist() == pytest.approx([10.0 + 0.1, 10.0 - 0.04 + 0.4, -0.07 + 0.4])
     r = episode_return(EnvConfig(goal_reward=1.0, step_reward=-0.1, collision_penalty=-0.5, progress_reward=0.2),
                        steps[1:], success[1:], coll[1:], d0[1:], d1[1:])
