@@ -306,21 +306,21 @@ def claims(table: pd.DataFrame, seeds: Mapping[str, int] | None = None) -> list[
     return out
 
 
-PAIRED_INTERVALS = {"t": "a Student-t 95% interval over seeds of those values",
-                    "bootstrap": "a paired hierarchical bootstrap 95% interval of their mean (seeds, then targets "
-                                 "within each seed and scene)"}
+INTERVAL_PHRASES = {"t": "a Student-t interval over seeds",
+                    "bootstrap": "a paired hierarchical bootstrap interval (seeds, then targets within each seed and "
+                                 "scene)"}
+"""each ``report.interval`` method in words, for the log scale's table and claims"""
 
 
 def paired_rule(interval: str = "t") -> str:
     """The paired verdicts' rule, in words, for the interval method ``interval``."""
     return ("Verdicts, paired: for each seed, the mean over scenes of log(first / second schedule) on the same "
-            f"seed, scene and targets; {PAIRED_INTERVALS[interval]}, shown as the geometric-mean ratio "
-            "first / second [interval]. **reproduced** when the interval lies wholly on the study's side of 1, "
+            f"seed, scene and targets; {INTERVAL_PHRASES[interval]}, 95%, of their mean, shown as the "
+            "geometric-mean ratio first / second [interval]. **reproduced** when the interval lies wholly on the study's side of 1, "
             "**not reproduced** when wholly on the other side, **inconclusive** when it holds 1 or there are fewer "
             "than two seeds (one seed's interval covers which targets were drawn, not how training varies: one "
             "DRL seed moved by 21 points of success between two CPUs); for \"close to\", reproduced when it lies "
             "within [0.85, 1.15], not reproduced when wholly outside, else inconclusive.")
-
 
 
 def paired_claims(records: pd.DataFrame, *, failures: str = "cap", interval: str = "t",
@@ -406,15 +406,14 @@ READINGS = {"cap": "a failed trial counts at the step cap (as the study most lik
 TABLE1_INTRO = ("Mean over seeds [95% interval], each seed normalised per scene so that DRL 1's same seed = 100, "
                 "then averaged over scenes; the study's value beside each cell; the interval method is named under "
                 "each table.")
+
+
 def geometric_intro(interval: str = "t") -> str:
     """Table 1's opening sentence on the log scale, for the interval method ``interval``."""
-    how = {"t": "a t-interval over seeds", "bootstrap": "a paired hierarchical bootstrap interval (seeds, then "
-           "targets within each seed and scene)"}[interval]
     return ("Geometric mean over seeds [95% interval] (`report.aggregation: geometric`): for each seed, the "
-            f"mean over scenes of log(schedule / DRL 1's same seed and scene), then {how} on "
+            f"mean over scenes of log(schedule / DRL 1's same seed and scene), then {INTERVAL_PHRASES[interval]} on "
             "that scale, shown as ratios x 100 (DRL 1 = 100); the study's (arithmetic) value beside each "
             "cell; our arithmetic reading follows. Figure 4 stays arithmetic.")
-
 
 
 def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_gen, has_traces, report_s, *,
