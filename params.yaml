@@ -24,6 +24,7 @@ encoder:
 train:
   seeds:
   - 0
+  - 1
   schedule_names:
   - drl1
   - il1

@@ -1,9 +1,10 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
-# train@<schedule>-<seed> for each. One seed by default: on 2 cores a seed's 9 schedules train in
-# 60 min in float32 (an AMD EPYC, 2026-12-22; plus about 15 min of monitoring), about 25 with bfloat16 units;
-# `train.seeds=[0,1,2]` for intervals over seeds.
-seeds: [0]
+# train@<schedule>-<seed> for each. Two seeds by default, the fewest that can decide a claim (one
+# decides none): on 2 cores a seed's 9 schedules train in 60-63 min in float32 (an AMD EPYC,
+# 2026-12-22; a seed's stages take about 90 min in all), about 25 with bfloat16 units;
+# `train.seeds=[0]` for the 90-minute run, `[0,1,2,3,4]` for tighter intervals.
+seeds: [0, 1]
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
 # Schedules that begin others: each is trained once per seed (stage train_prefix), and every
 # schedule whose phases begin with one continues from its end state (the longest one) instead of
