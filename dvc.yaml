@@ -16,11 +16,7 @@ stages:
       - pipeline/common/progress.py
       - pipeline/common/seeding.py
       - pipeline/config.py
-      - pipeline/nav/algorithms/a2c.py
-      - pipeline/nav/algorithms/bc.py
-      - pipeline/nav/algorithms/dagger.py
-      - pipeline/nav/algorithms/gail.py
-      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/algorithms  # the registry and every algorithm it imports
       - pipeline/nav/checks.py
       - pipeline/nav/coverage.py
       - pipeline/nav/datasets.py
@@ -29,6 +25,7 @@ stages:
       - pipeline/nav/metrics.py
       - pipeline/nav/model.py
       - pipeline/nav/optim.py
+      - pipeline/nav/plan.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
@@ -189,134 +186,104 @@ stages:
 
   # The end state of each schedule in train.prefixes (a schedule that begins others): the train
   # stages continue from it instead of training the shared phases again (pipeline/stages/train.py).
+  # Stages and params come from train_plan (pipeline/nav/plan.py): each stage's only params are
+  # the settings its schedule's training reads, so a DRL-only change reruns no IL or DAgger stage.
   train_prefix:
-    matrix:
-      prefix: ${train.prefixes}
-      seed: ${train.seeds}
-    cmd: python -m pipeline.stages.train --schedule ${item.prefix} --seed ${item.seed} --prefix-stage
-    deps:
-      - pipeline/stages/train.py
-      - pipeline/common/cli.py
-      - pipeline/common/errors.py
-      - pipeline/common/imports.py
-      - pipeline/common/io.py
-      - pipeline/common/layout.py
-      - pipeline/common/params.py
-      - pipeline/common/progress.py
-      - pipeline/common/seeding.py
-      - pipeline/nav/algorithms/a2c.py
-      - pipeline/nav/algorithms/bc.py
-      - pipeline/nav/algorithms/dagger.py
-      - pipeline/nav/algorithms/gail.py
-      - pipeline/nav/algorithms/registry.py
-      - pipeline/nav/curves.py
-      - pipeline/nav/datasets.py
-      - pipeline/nav/env.py
-      - pipeline/nav/evaluation.py
-      - pipeline/nav/inputs.py
-      - pipeline/nav/model.py
-      - pipeline/nav/optim.py
-      - pipeline/nav/quality.py
-      - pipeline/nav/schedule.py
-      - pipeline/nav/splits.py
-      - pipeline/nav/train.py
-      - pipeline/scenes/contract.py
-      - pipeline/scenes/experts.py
-      - pipeline/scenes/graph.py
-      - data/params_checked
-      - data/scenes
-      - data/splits/seed${item.seed}
-      - data/experts
-      - data/datasets/seed${item.seed}
-    params:
-      - scenes.names
-      - schedules.${item.prefix}
-      - train.frames_per_unit
-      - train.samples_per_unit
-      - train.hidden
-      - train.matmul_dtype
-      - train.monitor
-      - train.env
-      - train.drl
-      - train.bc
-      - train.dagger
-      - train.gail
-      - train.log_every_updates
-    outs:
-      - models/nav/.end/seed${item.seed}/${item.prefix}.pt
+    foreach: ${train_plan.prefix}
+    do:
+      cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed} --prefix-stage
+      deps:
+        - pipeline/stages/train.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/imports.py
+        - pipeline/common/io.py
+        - pipeline/common/layout.py
+        - pipeline/common/params.py
+        - pipeline/common/progress.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/algorithms  # the registry and every algorithm it imports
+        - pipeline/nav/curves.py
+        - pipeline/nav/datasets.py
+        - pipeline/nav/env.py
+        - pipeline/nav/evaluation.py
+        - pipeline/nav/inputs.py
+        - pipeline/nav/model.py
+        - pipeline/nav/optim.py
+        - pipeline/nav/plan.py
+        - pipeline/nav/quality.py
+        - pipeline/nav/schedule.py
+        - pipeline/nav/splits.py
+        - pipeline/nav/train.py
+        - pipeline/scenes/contract.py
+        - pipeline/scenes/experts.py
+        - pipeline/scenes/graph.py
+        - data/params_checked
+        - data/scenes
+        - data/splits/seed${item.seed}
+        - data/experts
+        - data/datasets/seed${item.seed}
+      params:
+        - train_plan.settings.${item.schedule}
+      outs:
+        - models/nav/.end/seed${item.seed}/${item.schedule}.pt
 
   train:
-    matrix:
-      schedule: ${train.schedule_names}
-      seed: ${train.seeds}
-    cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed} --continue-prefix
-    deps:
-      - pipeline/stages/train.py
-      - pipeline/common/cli.py
-      - pipeline/common/errors.py
-      - pipeline/common/imports.py
-      - pipeline/common/io.py
-      - pipeline/common/layout.py
-      - pipeline/common/params.py
-      - pipeline/common/progress.py
-      - pipeline/common/seeding.py
-      - pipeline/nav/algorithms/a2c.py
-      - pipeline/nav/algorithms/bc.py
-      - pipeline/nav/algorithms/dagger.py
-      - pipeline/nav/algorithms/gail.py
-      - pipeline/nav/algorithms/registry.py
-      - pipeline/nav/curves.py
-      - pipeline/nav/datasets.py
-      - pipeline/nav/env.py
-      - pipeline/nav/evaluation.py
-      - pipeline/nav/inputs.py
-      - pipeline/nav/model.py
-      - pipeline/nav/optim.py
-      - pipeline/nav/quality.py
-      - pipeline/nav/schedule.py
-      - pipeline/nav/splits.py
-      - pipeline/nav/train.py
-      - pipeline/scenes/contract.py
-      - pipeline/scenes/experts.py
-      - pipeline/scenes/graph.py
-      - data/params_checked
-      - data/scenes
-      - data/splits/seed${item.seed}
-      - data/experts
-      - data/datasets/seed${item.seed}
-      - models/nav/.end/seed${item.seed}
-    params:
-      - scenes.names
-      - schedules.${item.schedule}
-      - train.prefixes
-      - train.frames_per_unit
-      - train.samples_per_unit
-      - train.hidden
-      - train.matmul_dtype
-      - train.monitor
-      - train.env
-      - train.drl
-      - train.bc
-      - train.dagger
-      - train.gail
-      - train.log_every_updates
-    outs:
-      - models/nav/${item.schedule}/seed${item.seed}/model.pt
-      - models/nav/${item.schedule}/seed${item.seed}/curves.png
-    # phases.json and quality.json are declared as metrics, not plain `cache: false` outs: DVC
-    # saves no run-cache entry for a stage with a plain uncached out, so a sweep that returned
-    # to an earlier configuration would retrain instead of restoring.
-    metrics:
-      - models/nav/${item.schedule}/seed${item.seed}/phases.json:
-          cache: false
-      - models/nav/${item.schedule}/seed${item.seed}/quality.json:
-          cache: false
-      - models/nav/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
-          cache: false
-    plots:
-      - models/nav/${item.schedule}/seed${item.seed}/dvclive/plots:
-          cache: false
-          x: step
+    foreach: ${train_plan.train}
+    do:
+      cmd: python -m pipeline.stages.train --schedule ${item.schedule} --seed ${item.seed} --continue-prefix
+      deps:
+        - pipeline/stages/train.py
+        - pipeline/common/cli.py
+        - pipeline/common/errors.py
+        - pipeline/common/imports.py
+        - pipeline/common/io.py
+        - pipeline/common/layout.py
+        - pipeline/common/params.py
+        - pipeline/common/progress.py
+        - pipeline/common/seeding.py
+        - pipeline/nav/algorithms  # the registry and every algorithm it imports
+        - pipeline/nav/curves.py
+        - pipeline/nav/datasets.py
+        - pipeline/nav/env.py
+        - pipeline/nav/evaluation.py
+        - pipeline/nav/inputs.py
+        - pipeline/nav/model.py
+        - pipeline/nav/optim.py
+        - pipeline/nav/plan.py
+        - pipeline/nav/quality.py
+        - pipeline/nav/schedule.py
+        - pipeline/nav/splits.py
+        - pipeline/nav/train.py
+        - pipeline/scenes/contract.py
+        - pipeline/scenes/experts.py
+        - pipeline/scenes/graph.py
+        - data/params_checked
+        - data/scenes
+        - data/splits/seed${item.seed}
+        - data/experts
+        - data/datasets/seed${item.seed}
+        # the end state it continues (the parameter stamp when it trains from scratch)
+        - ${item.start_file}
+      params:
+        - train_plan.settings.${item.schedule}
+      outs:
+        - models/nav/${item.schedule}/seed${item.seed}/model.pt
+        - models/nav/${item.schedule}/seed${item.seed}/curves.png
+      # phases.json and quality.json are declared as metrics, not plain `cache: false` outs: DVC
+      # saves no run-cache entry for a stage with a plain uncached out, so a sweep that returned
+      # to an earlier configuration would retrain instead of restoring.
+      metrics:
+        - models/nav/${item.schedule}/seed${item.seed}/phases.json:
+            cache: false
+        - models/nav/${item.schedule}/seed${item.seed}/quality.json:
+            cache: false
+        - models/nav/${item.schedule}/seed${item.seed}/dvclive/metrics.json:
+            cache: false
+      plots:
+        - models/nav/${item.schedule}/seed${item.seed}/dvclive/plots:
+            cache: false
+            x: step
 
   evaluate:
     matrix:
@@ -423,11 +390,7 @@ stages:
       - pipeline/common/params.py
       - pipeline/common/progress.py
       - pipeline/common/seeding.py
-      - pipeline/nav/algorithms/a2c.py
-      - pipeline/nav/algorithms/bc.py
-      - pipeline/nav/algorithms/dagger.py
-      - pipeline/nav/algorithms/gail.py
-      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/algorithms  # the registry and every algorithm it imports
       - pipeline/nav/coverage.py
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
@@ -435,6 +398,7 @@ stages:
       - pipeline/nav/inputs.py
       - pipeline/nav/model.py
       - pipeline/nav/optim.py
+      - pipeline/nav/plan.py
       - pipeline/nav/quality.py
       - pipeline/nav/schedule.py
       - pipeline/nav/splits.py
@@ -512,17 +476,14 @@ stages:
         - pipeline/common/params.py
         - pipeline/common/progress.py
         - pipeline/common/seeding.py
-        - pipeline/nav/algorithms/a2c.py
-        - pipeline/nav/algorithms/bc.py
-        - pipeline/nav/algorithms/dagger.py
-        - pipeline/nav/algorithms/gail.py
-        - pipeline/nav/algorithms/registry.py
+        - pipeline/nav/algorithms  # the registry and every algorithm it imports
         - pipeline/nav/datasets.py
         - pipeline/nav/env.py
         - pipeline/nav/evaluation.py
         - pipeline/nav/inputs.py
         - pipeline/nav/model.py
         - pipeline/nav/optim.py
+        - pipeline/nav/plan.py
         - pipeline/nav/quality.py
         - pipeline/nav/schedule.py
         - pipeline/nav/splits.py
@@ -591,11 +552,7 @@ stages:
       - pipeline/common/layout.py
       - pipeline/common/params.py
       - pipeline/common/seeding.py
-      - pipeline/nav/algorithms/a2c.py
-      - pipeline/nav/algorithms/bc.py
-      - pipeline/nav/algorithms/dagger.py
-      - pipeline/nav/algorithms/gail.py
-      - pipeline/nav/algorithms/registry.py
+      - pipeline/nav/algorithms  # the registry and every algorithm it imports
       - pipeline/nav/datasets.py
       - pipeline/nav/env.py
       - pipeline/nav/evaluation.py

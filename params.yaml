@@ -432,3 +432,608 @@ report:
   bootstrap: 1000
   failures: cap
   aggregation: geometric
+train_plan:
+  settings:
+    drl1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: drl
+        frames: 21504000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        env:
+          goal_reward: 10.0
+          step_reward: -0.01
+          collision_penalty: 0.0
+          progress_reward: 0.0
+          max_episode_steps: 5000
+        drl:
+          num_envs_per_scene: 512
+          envs_per_state: 0.0
+          t_max: 5
+          gamma: 0.99
+          entropy_beta: 0.01
+          value_coef: 0.25
+          lr: 0.001
+          anneal_lr: false
+          clip_reward: true
+          bootstrap_truncation: false
+          loss_from_rollout: true
+          grad_clip_norm: 40.0
+          grad_clip: global
+          loss_reduction: agent_mean
+          optimizer: rmsprop
+          adam_eps: 1.0e-08
+          first_layer: auto
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 1.0e-05
+            eps_inside_sqrt: false
+            init_square_avg: 0.0
+        bc:
+          forms:
+          - current
+          - path
+    il1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        bc:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+    dagger1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: dagger
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        dagger:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+          num_envs_per_scene: 64
+          rollout_steps: 40
+          updates_per_round: 16
+          beta0: 1.0
+          beta_decay: 0.5
+          max_episode_steps: 200
+          seed_with_dataset: true
+        bc:
+          forms:
+          - current
+          - path
+    drl2:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: drl
+        frames: 21504000
+        seconds: null
+      - algorithm: drl
+        frames: 21504000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        env:
+          goal_reward: 10.0
+          step_reward: -0.01
+          collision_penalty: 0.0
+          progress_reward: 0.0
+          max_episode_steps: 5000
+        drl:
+          num_envs_per_scene: 512
+          envs_per_state: 0.0
+          t_max: 5
+          gamma: 0.99
+          entropy_beta: 0.01
+          value_coef: 0.25
+          lr: 0.001
+          anneal_lr: false
+          clip_reward: true
+          bootstrap_truncation: false
+          loss_from_rollout: true
+          grad_clip_norm: 40.0
+          grad_clip: global
+          loss_reduction: agent_mean
+          optimizer: rmsprop
+          adam_eps: 1.0e-08
+          first_layer: auto
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 1.0e-05
+            eps_inside_sqrt: false
+            init_square_avg: 0.0
+        bc:
+          forms:
+          - current
+          - path
+    il2:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        bc:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+    drl1_il1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: drl
+        frames: 21504000
+        seconds: null
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        env:
+          goal_reward: 10.0
+          step_reward: -0.01
+          collision_penalty: 0.0
+          progress_reward: 0.0
+          max_episode_steps: 5000
+        drl:
+          num_envs_per_scene: 512
+          envs_per_state: 0.0
+          t_max: 5
+          gamma: 0.99
+          entropy_beta: 0.01
+          value_coef: 0.25
+          lr: 0.001
+          anneal_lr: false
+          clip_reward: true
+          bootstrap_truncation: false
+          loss_from_rollout: true
+          grad_clip_norm: 40.0
+          grad_clip: global
+          loss_reduction: agent_mean
+          optimizer: rmsprop
+          adam_eps: 1.0e-08
+          first_layer: auto
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 1.0e-05
+            eps_inside_sqrt: false
+            init_square_avg: 0.0
+        bc:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+    il1_drl1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      - algorithm: drl
+        frames: 21504000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        env:
+          goal_reward: 10.0
+          step_reward: -0.01
+          collision_penalty: 0.0
+          progress_reward: 0.0
+          max_episode_steps: 5000
+        drl:
+          num_envs_per_scene: 512
+          envs_per_state: 0.0
+          t_max: 5
+          gamma: 0.99
+          entropy_beta: 0.01
+          value_coef: 0.25
+          lr: 0.001
+          anneal_lr: false
+          clip_reward: true
+          bootstrap_truncation: false
+          loss_from_rollout: true
+          grad_clip_norm: 40.0
+          grad_clip: global
+          loss_reduction: agent_mean
+          optimizer: rmsprop
+          adam_eps: 1.0e-08
+          first_layer: auto
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 1.0e-05
+            eps_inside_sqrt: false
+            init_square_avg: 0.0
+        bc:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+    dagger2:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: dagger
+        frames: 3000000
+        seconds: null
+      - algorithm: dagger
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        dagger:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+          num_envs_per_scene: 64
+          rollout_steps: 40
+          updates_per_round: 16
+          beta0: 1.0
+          beta_decay: 0.5
+          max_episode_steps: 200
+          seed_with_dataset: true
+        bc:
+          forms:
+          - current
+          - path
+    il1_dagger1:
+      scenes:
+      - bathroom_02
+      - bathroom_03
+      - bedroom_03
+      - bedroom_04
+      - living_room_03
+      - living_room_08
+      phases:
+      - algorithm: bc
+        frames: 3000000
+        seconds: null
+      - algorithm: dagger
+        frames: 3000000
+        seconds: null
+      train:
+        hidden: 512
+        matmul_dtype: bfloat16
+        log_every_updates: 5
+        monitor:
+          points: 10
+          starts_per_target: 10
+          max_steps: 500
+          seed: 0
+          max_train_targets: 20
+        bc:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+        dagger:
+          batch_size: 4096
+          lr: 0.001
+          anneal_lr: true
+          forms:
+          - current
+          - path
+          grad_clip_norm: 40.0
+          optimizer: adam
+          rmsprop:
+            decay: 0.99
+            momentum: 0.0
+            epsilon: 0.1
+            eps_inside_sqrt: true
+            init_square_avg: 1.0
+          num_envs_per_scene: 64
+          rollout_steps: 40
+          updates_per_round: 16
+          beta0: 1.0
+          beta_decay: 0.5
+          max_episode_steps: 200
+          seed_with_dataset: true
+  prefix:
+    drl1-0:
+      schedule: drl1
+      seed: 0
+    il1-0:
+      schedule: il1
+      seed: 0
+    dagger1-0:
+      schedule: dagger1
+      seed: 0
+    drl1-1:
+      schedule: drl1
+      seed: 1
+    il1-1:
+      schedule: il1
+      seed: 1
+    dagger1-1:
+      schedule: dagger1
+      seed: 1
+  train:
+    drl1-0:
+      schedule: drl1
+      seed: 0
+      start: drl1
+      start_file: models/nav/.end/seed0/drl1.pt
+    il1-0:
+      schedule: il1
+      seed: 0
+      start: il1
+      start_file: models/nav/.end/seed0/il1.pt
+    drl2-0:
+      schedule: drl2
+      seed: 0
+      start: drl1
+      start_file: models/nav/.end/seed0/drl1.pt
+    il2-0:
+      schedule: il2
+      seed: 0
+      start: il1
+      start_file: models/nav/.end/seed0/il1.pt
+    drl1_il1-0:
+      schedule: drl1_il1
+      seed: 0
+      start: drl1
+      start_file: models/nav/.end/seed0/drl1.pt
+    il1_drl1-0:
+      schedule: il1_drl1
+      seed: 0
+      start: il1
+      start_file: models/nav/.end/seed0/il1.pt
+    dagger1-0:
+      schedule: dagger1
+      seed: 0
+      start: dagger1
+      start_file: models/nav/.end/seed0/dagger1.pt
+    dagger2-0:
+      schedule: dagger2
+      seed: 0
+      start: dagger1
+      start_file: models/nav/.end/seed0/dagger1.pt
+    il1_dagger1-0:
+      schedule: il1_dagger1
+      seed: 0
+      start: il1
+      start_file: models/nav/.end/seed0/il1.pt
+    drl1-1:
+      schedule: drl1
+      seed: 1
+      start: drl1
+      start_file: models/nav/.end/seed1/drl1.pt
+    il1-1:
+      schedule: il1
+      seed: 1
+      start: il1
+      start_file: models/nav/.end/seed1/il1.pt
+    drl2-1:
+      schedule: drl2
+      seed: 1
+      start: drl1
+      start_file: models/nav/.end/seed1/drl1.pt
+    il2-1:
+      schedule: il2
+      seed: 1
+      start: il1
+      start_file: models/nav/.end/seed1/il1.pt
+    drl1_il1-1:
+      schedule: drl1_il1
+      seed: 1
+      start: drl1
+      start_file: models/nav/.end/seed1/drl1.pt
+    il1_drl1-1:
+      schedule: il1_drl1
+      seed: 1
+      start: il1
+      start_file: models/nav/.end/seed1/il1.pt
+    dagger1-1:
+      schedule: dagger1
+      seed: 1
+      start: dagger1
+      start_file: models/nav/.end/seed1/dagger1.pt
+    dagger2-1:
+      schedule: dagger2
+      seed: 1
+      start: dagger1
+      start_file: models/nav/.end/seed1/dagger1.pt
+    il1_dagger1-1:
+      schedule: il1_dagger1
+      seed: 1
+      start: il1
+      start_file: models/nav/.end/seed1/il1.pt

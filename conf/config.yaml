@@ -87,3 +87,8 @@ report:
   bootstrap: 1000            # resamples for interval: bootstrap
   failures: cap              # Table 1's reading: cap (a failed trial counts at the step cap) | successes (successful trials only); the report shows both
   aggregation: geometric     # geometric (log ratios, intervals by report.interval, paired per-seed claims; the arithmetic table beside) | arithmetic (the study's: ratios to DRL 1 averaged; claims by separated intervals)
+
+# Derived, never set: the train stages dvc.yaml generates and the settings each one reads (its
+# scenes, phases and the sections of `train` its algorithms use), so that, say, a train.drl change
+# reruns no IL stage. Computed from train and schedules by pipeline/nav/plan.py.
+train_plan: ${nav_train_plan:}

@@ -36,6 +36,23 @@ HEADER = (
 )
 
 
+RESOLVERS = {"nav_train_plan": "pipeline.nav.plan:resolve_plan"}
+"""the OmegaConf resolvers conf/ uses (module:function): registered here for
+``python -m pipeline.config`` and, for ``dvc exp run -S``, by the Hydra plugin module that DVC
+loads (``.dvc/config`` ``hydra.plugins_path``: ``pipeline/hydra_plugins/pipeline_resolvers.py``)"""
+
+
+def register_resolvers() -> None:
+    import importlib
+
+    from omegaconf import OmegaConf
+
+    for name, target in RESOLVERS.items():
+        if not OmegaConf.has_resolver(name):
+            module, func = target.split(":")
+            OmegaConf.register_new_resolver(name, getattr(importlib.import_module(module), func))
+
+
 def compose(overrides: Sequence[str] = (), conf_dir: Path = CONF_DIR) -> dict[str, Any]:
     """Compose ``conf/config.yaml`` with Hydra overrides into a plain, resolved dict."""
     from hydra import compose as hydra_compose
@@ -43,6 +60,7 @@ def compose(overrides: Sequence[str] = (), conf_dir: Path = CONF_DIR) -> dict[st
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
+    register_resolvers()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(Path(conf_dir).resolve()), version_base="1.3"):
         cfg = hydra_compose(config_name="config", overrides=list(overrides))
@@ -65,7 +83,7 @@ def write_params(path: Path, overrides: Sequence[str] = (), *, check: bool = Fal
 
 # Mappings whose keys are the user's to choose (a new schedule, a new ablation variant, encoder
 # options); every other key must exist in the default composition.
-OPEN_MAPPINGS = ("schedules", "usv.ablations.variants", "encoder.options", "scenes")
+OPEN_MAPPINGS = ("schedules", "usv.ablations.variants", "encoder.options", "scenes", "train_plan")
 
 
 # The range of every number in params.yaml outside the configuration dataclasses, which declare

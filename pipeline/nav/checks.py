@@ -40,6 +40,9 @@ def validate(params: dict[str, Any]) -> None:
     for name in params["coverage"]["schedules"]:
         parse_schedule(name, schedules[name], frames_per_unit=train.frames_per_unit,
                        all_scenes=params["scenes"]["names"], samples_per_unit=train.samples_per_unit)
+    from pipeline.nav.plan import check_plan
+
+    check_plan(params)
     report = params.get("report") or {}
     check_choice(report.get("interval"), tuple(INTERVALS), "report.interval")
     check_choice(report.get("failures"), FAILURE_READINGS, "report.failures")

@@ -40,6 +40,7 @@ from pipeline.nav.datasets import BCDataset
 from pipeline.nav.env import SceneSet
 from pipeline.nav.model import SiameseActorCritic
 from pipeline.nav.optim import linear_lr
+from pipeline.nav.plan import config_blob, phase_blob
 from pipeline.nav.schedule import Schedule, TrainConfig
 
 
@@ -121,7 +122,7 @@ def _run_inputs(cfg: TrainConfig, seed: int, scenes: SceneSet, bc_data: Sequence
     """What a run reads besides its schedule: config, seed, scene data, BC samples, training code."""
     inputs = {s.name: _digest(s.features, s.graph, s.train_targets, s.train_dist) for s in scenes.scenes}
     data = {d.scene: _digest(d.history, d.target, d.optimal, d.form) for d in bc_data}
-    return {"cfg": dataclasses.asdict(cfg), "seed": seed, "scenes": scenes.names, "inputs": inputs, "bc_data": data,
+    return {"cfg": config_blob(cfg), "seed": seed, "scenes": scenes.names, "inputs": inputs, "bc_data": data,
             "code": code_digest()}
 
 
@@ -131,10 +132,13 @@ def _hash(blob: dict[str, Any]) -> str:
 
 def prefix_hash(schedule: Schedule, k: int, inputs: dict[str, Any], monitored: bool) -> str:
     """What the state after the first ``k`` phases of ``schedule`` depends on: those phases (not
-    the schedule's name or its later phases), its scenes, :func:`_run_inputs`, and whether a monitor
-    measured them (its records are part of the state)."""
-    return _hash({"phases": [dataclasses.asdict(p) for p in schedule.phases[:k]], "schedule_scenes": list(schedule.scenes),
-                  "monitored": monitored, **inputs})
+    the schedule's name or its later phases), its scenes, :func:`_run_inputs` with of the config
+    only what those phases read (:func:`pipeline.nav.plan.phase_blob`: a schedule that continues
+    il1 with DRL holds DRL settings il1's own run never had), and whether a monitor measured them
+    (its records are part of the state)."""
+    done = schedule.phases[:k]
+    return _hash({"phases": [dataclasses.asdict(p) for p in done], "schedule_scenes": list(schedule.scenes),
+                  "monitored": monitored, **inputs, "cfg": phase_blob(inputs["cfg"], [p.algorithm for p in done])})
 
 
 def write_end_state(path: str | os.PathLike, result: "RunResult") -> None:

@@ -7,8 +7,10 @@
                                                written as training runs (`dvc plots show` draws it mid-run)
         -> models/nav/il1_drl1/seed0/curves.png    episode length, return and loss over frames
 
-Reads ``scenes.names``, ``train`` and ``schedules.<schedule>``; everything is validated before
-any data is loaded or any training starts. A killed run resumes from
+Reads ``train_plan.settings.<schedule>`` (its scenes, phases and the training settings it uses:
+:mod:`pipeline.nav.plan`), ``train_plan.train.<schedule>-<seed>`` (the end state it continues)
+and of ``train`` only the keys that do not change results (checkpoint pacing, progress bars);
+everything is validated before any data is loaded or any training starts. A killed run resumes from
 ``models/nav/.resume/<schedule>/seed<k>.pt`` (written atomically every ``train.checkpoint_every_s``),
 which is removed when the stage finishes.
 
@@ -20,10 +22,12 @@ weights, log and measurements as training it whole (``pipeline.nav.train.run_sch
     python -m pipeline.stages.train --schedule il1 --seed 0 --prefix-stage
         -> models/nav/.end/seed0/il1.pt          train_prefix@il1-0: the end state only
     python -m pipeline.stages.train --schedule il1_drl1 --seed 0 --continue-prefix
-        <- models/nav/.end/seed0/                train@il1_drl1-0: continues from the longest prefix
+        <- models/nav/.end/seed0/il1.pt          train@il1_drl1-0: continues from the longest prefix
                                              (il1: one DRL phase left; train@il1-0 has none left)
 
-A schedule no prefix begins trains from scratch. ``--start-from FILE`` continues from any end
+``train_plan`` (:mod:`pipeline.nav.plan`) names each stage's prefix and settings, so a train stage
+depends on its one end state and on the settings its own algorithms read. A schedule no prefix
+begins trains from scratch. ``--start-from FILE`` continues from any end
 state written by ``--end-state FILE`` (by hand, outside DVC).
 """
 
@@ -59,7 +63,8 @@ from pipeline.nav.env import SceneSet
 from pipeline.nav.inputs import load_scene_set
 from pipeline.nav.quality import (AccuracyProbe, Monitor, ProbeScene, episodes_probe, monitored_targets,
                                   training_target_probe)
-from pipeline.nav.schedule import Schedule, TrainConfig, longest_prefix, parse_schedule, train_config
+from pipeline.nav.plan import RUNTIME, UNITS, scoped_config, train_plan
+from pipeline.nav.schedule import Phase, Schedule, TrainConfig
 from pipeline.nav.model import save_model
 from pipeline.nav.train import RunResult, run_schedule, write_end_state
 
@@ -137,11 +142,13 @@ class LiveLog:
 
 
 def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainConfig, seed: int,
-                  monitor: Monitor | None = None) -> None:
+                  monitor: Monitor | None = None, units: dict[str, Any] | None = None) -> None:
+    """``units``: ``train.frames_per_unit`` and ``train.samples_per_unit`` as params.yaml gives
+    them, recorded in the model's meta and phases.json (see :func:`run`)."""
     import dvclive
 
-    meta = {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
-            "frames_per_unit": cfg.frames_per_unit, "samples_per_unit": cfg.samples_per_unit}
+    units = dict(units or {})
+    meta = {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes), **units}
     save_model(out / "model.pt", result.model, meta)
     timeline: dict[int, list[tuple[str, float]]] = {}
     for kind, records in (("history", result.history), ("quality", result.quality)):
@@ -158,8 +165,7 @@ def write_outputs(out: Path, result: RunResult, schedule: Schedule, cfg: TrainCo
                              "wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)})
         live.end()
     write_json(out / "phases.json", {"schedule": schedule.name, "seed": seed, "scenes": list(schedule.scenes),
-                                     "frames_per_unit": cfg.frames_per_unit,
-                                     "samples_per_unit": cfg.samples_per_unit, "resumed": result.resumed,
+                                     **units, "resumed": result.resumed,
                                      "phases": result.phases,
                                      "total_wall_seconds": round(sum(p["wall_seconds"] for p in result.phases), 3)})
     write_json(out / "quality.json", {"schedule": schedule.name, "seed": seed, "monitor": dataclasses.asdict(cfg.monitor),
@@ -172,27 +178,33 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
         progress: bool | None = None, start_from: Path | None = None, end_state: Path | None = None,
         continue_prefix: bool = False, outputs: bool = True) -> RunResult:
     """Train one schedule from one seed. ``continue_prefix``: start from the end state of the
-    longest schedule in ``train.prefixes`` that begins this one (``models/nav/.end/seed<k>/``), if any.
+    longest schedule in ``train.prefixes`` that begins this one (``train_plan.train``), if any.
     ``outputs=False`` writes no model folder or live log (the prefix stage: only ``end_state``)."""
-    names = list(get(params, "scenes.names"))
-    cfg = train_config(get(params, "train"))
+    plan = params.get("train_plan") or train_plan(params)  # a caller's own params: derived as conf/ derives it
+    if not isinstance(plan, dict) or not isinstance(plan.get("settings"), dict):
+        raise ConfigError(f"train_plan: {plan!r:.60}; expected the plan pipeline.config derives (regenerate "
+                          "params.yaml with `python -m pipeline.config`)")
+    settings = plan["settings"].get(schedule_name)
+    if settings is None:
+        raise ConfigError(f"unknown schedule '{schedule_name}': not in train_plan.settings (train.schedule_names and "
+                          f"train.prefixes); planned: {', '.join(sorted(plan['settings'])) or 'none'}")
+    runtime = {k: v for k, v in get(params, "train").items() if k in RUNTIME}
     if progress is not None:
-        cfg = TrainConfig(**{**cfg.__dict__, "progress": progress})
-    schedules = get(params, "schedules")
-    if schedule_name not in schedules:
-        raise ConfigError(f"unknown schedule '{schedule_name}'; valid: {', '.join(sorted(schedules))}")
-    built = [n for n in names if scene_file(n, root).exists()]
-    schedule = parse_schedule(schedule_name, schedules[schedule_name], frames_per_unit=cfg.frames_per_unit,
-                              samples_per_unit=cfg.samples_per_unit,
-                              all_scenes=names, built_scenes=built)
+        runtime["progress"] = progress
+    schedule = Schedule(schedule_name, tuple(Phase(**p) for p in settings["phases"]), tuple(settings["scenes"]))
+    cfg = scoped_config(settings["train"], [p.algorithm for p in schedule.phases], runtime)
+    missing = [n for n in schedule.scenes if not scene_file(n, root).exists()]
+    if missing:
+        raise ConfigError(f"schedules.{schedule_name}.scenes: scene '{missing[0]}' is not built; run `dvc repro` for "
+                          "the scenes stage first")
     if continue_prefix:
         if start_from is not None:
             raise ConfigError("--continue-prefix and --start-from: give one of them")
-        prefixes = [parse_schedule(p, schedules[p], frames_per_unit=cfg.frames_per_unit,
-                                   samples_per_unit=cfg.samples_per_unit, all_scenes=names, built_scenes=built)
-                    for p in get(params, "train.prefixes")]
-        best = longest_prefix(schedule, prefixes)
-        start_from = end_state_file(best.name, seed, root) if best is not None else None
+        item = plan["train"].get(f"{schedule_name}-{seed}")
+        if item is None:
+            raise ConfigError(f"--continue-prefix: no stage train@{schedule_name}-{seed} in train_plan.train "
+                              f"(train.schedule_names x train.seeds)")
+        start_from = end_state_file(item["start"], seed, root) if item["start"] else None
     for n in schedule.scenes:
         need = [split_file(n, seed, root), expert_file(n, root), dataset_file(n, seed, root)]
         for path in need:
@@ -209,7 +221,12 @@ def run(schedule_name: str, seed: int, params: dict[str, Any], *, root: Path = P
                           on_record=live.record if live else None, on_quality=live.quality if live else None,
                           start_from=start_from)
     if outputs:
-        write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor)
+        # The unit sizes are a record, not an input: training reads only the phases' frames, which the
+        # plan resolved from them, and the stage's tracked params are the plan's. They stay in the
+        # model's meta so the committed models keep their bytes until the next canonical rerun
+        # re-records every model; that rerun is the time to drop them.
+        units = {k: get(params, f"train.{k}") for k in UNITS}
+        write_outputs(model_dir(schedule_name, seed, root), result, schedule, cfg, seed, monitor, units)
     if end_state is not None:
         write_end_state(end_state, result)
     resume.unlink(missing_ok=True)

@@ -389,8 +389,7 @@ def test_usv_report_holds_numbers(smoke_repo):
 def test_editing_one_schedule_reruns_only_its_stages(smoke_repo):
     # a schedule that is not in train.prefixes: its own train stage (which still continues from
     # il1's end state), evaluation and the report; no other schedule's stage. (Editing a prefix
-    # schedule reruns its prefix stage, whose new end state makes the seed's every train stage
-    # stale: they depend on the folder of end states; README, "How long it takes".)
+    # schedule reruns its prefix stage and the train stages that continue its end state.)
     repo, _ = smoke_repo
     before = (repo / "params.yaml").read_text()
     try:
@@ -494,7 +493,10 @@ def test_returning_to_a_config_restores_training_from_the_run_cache(smoke_repo):
     try:
         write_params(repo / "params.yaml", _smoke("train.drl.lr=0.002"))
         stale = json.loads(_dvc(repo, "status", "--json"))
-        assert {"train@drl1-0", "train@drl2-0", "train@drl1_il1-0", "train@il1_drl1-0"} <= set(stale), sorted(stale)
+        # exactly the stages with a DRL phase: each train stage's params are its own settings
+        # (train_plan), so no IL or DAgger stage, nor IL 1's prefix, sees a DRL setting
+        assert {s for s in stale if s.startswith("train")} == \
+            {"train@drl1-0", "train@drl2-0", "train@drl1_il1-0", "train@il1_drl1-0"}, sorted(stale)
         out_b = _dvc(repo, "repro", *stages)
         assert out_b.count("Running stage 'train@") == len(stages), out_b[-2000:]
     finally:

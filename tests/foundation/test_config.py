@@ -74,7 +74,7 @@ def test_dvc_exp_run_composes_the_same_params(tmp_path):
     overrides = ["profile=smoke", "splits.num_starts=7"]
     out = tmp_path / "params.yaml"
     compose_and_dump(out, str(ROOT / dvc_cfg["hydra"]["config_dir"]), None, dvc_cfg["hydra"]["config_name"],
-                     str(ROOT), overrides)
+                     str(ROOT / dvc_cfg["hydra"]["plugins_path"]), overrides)
     assert yaml.safe_load(out.read_text()) == compose(overrides)
 
 
@@ -246,7 +246,7 @@ def test_each_profile_has_a_primary_config_dvc_can_compose(tmp_path, profile):
     name = primary_config([f"profile={profile}"])
     assert (CONF_DIR / f"{name}.yaml").is_file(), f"conf/{name}.yaml: every profile needs its primary config"
     out = tmp_path / "params.yaml"
-    compose_and_dump(out, str(CONF_DIR), None, name, str(ROOT), ["splits.num_starts=7"])
+    compose_and_dump(out, str(CONF_DIR), None, name, str(ROOT / "pipeline"), ["splits.num_starts=7"])
     assert yaml.safe_load(out.read_text()) == compose([f"profile={profile}", "splits.num_starts=7"])
     assert primary_config([]) == "config" and primary_config(["profile=null"]) == "config"
 

@@ -60,6 +60,9 @@ def test_no_stage_depends_on_code_it_does_not_import():
         mod = re.search(r"python -m (pipeline\.stages\.\w+)", body["cmd"]).group(1)
         closure = import_closure(mod)
         listed = [str(d) for d in body.get("deps", []) if str(d).startswith("pipeline/") and str(d).endswith(".py")]
+        # a code folder stands for every source file in it
+        listed += [p.relative_to(ROOT).as_posix() for d in body.get("deps", []) if str(d).startswith("pipeline/")
+                   and (ROOT / str(d)).is_dir() for p in sorted((ROOT / str(d)).rglob("*.py"))]
         unused = sorted(d for d in listed if d not in closure and not d.endswith("__init__.py"))
         if unused:
             extra[name] = unused
@@ -81,7 +84,7 @@ def test_the_layout_module_names_the_paths_dvc_yaml_names():
               L.split_dir("${item}"), L.expert_file("${item}"), L.dataset_file("${item.scene}", "${item.seed}"),
               L.expert_file("${item}", suffix=".json"), L.dataset_file("${item.scene}", "${item.seed}", suffix=".json"),
               L.model_dir("${item.schedule}", "${item.seed}"), L.end_state_dir("${item.seed}"),
-              L.end_state_file("${item.prefix}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
+              L.end_state_file("${item.schedule}", "${item.seed}"), L.evaluation_dir("${item.schedule}", "${item.seed}"),
               L.evaluation_dir("${item.policy}", "${item.seed}"), L.generalisation_dir("${item}"),
               L.usv_model_dir(L.USV_MODELS, "${item.setup}", "${item.method}", "${item.seed}")]
     missing = [str(p) for p in paths if str(p) not in text]

@@ -40,8 +40,9 @@ def _set(params, key, value):
 def test_every_number_has_a_range_and_a_value_outside_it_is_refused_by_name(profile):
     base = compose(profile)
     check_params(base)  # the defaults pass
-    # schedules are checked by the schedule parser; an ablation's changes through the merged config
-    keys = [k for k in _numeric_leaves(base) if not k.startswith(("schedules.", "usv.ablations.variants."))]
+    # schedules are checked by the schedule parser; an ablation's changes through the merged config;
+    # train_plan is derived (a hand edit is refused whole: test_config)
+    keys = [k for k in _numeric_leaves(base) if not k.startswith(("schedules.", "usv.ablations.variants.", "train_plan."))]
     refused, silent = [], []
     for key in keys:
         if key in UNBOUNDED:
@@ -61,12 +62,9 @@ def test_every_number_has_a_range_and_a_value_outside_it_is_refused_by_name(prof
 
 
 def test_a_zero_that_means_off_is_accepted():
-    params = compose()
     for key, value in (("train.monitor.points", 0), ("train.checkpoint_every_updates", 0),
                        ("train.drl.grad_clip_norm", 0.0), ("usv.env.yaw_time_constant", 0.0)):
-        p = copy.deepcopy(params)
-        _set(p, key, value)
-        check_params(p)
+        check_params(compose([f"{key}={value}"]))  # composed, so train_plan follows the change
 
 
 def test_check_range_by_hand():

@@ -55,6 +55,8 @@ def test_datasets_and_train_stage_outputs(tmp_path):
     assert [p["algorithm"] for p in ph["phases"]] == ["bc", "drl"]
     assert ph["phases"][0]["frames"] >= 200 and ph["phases"][1]["frames"] == 200  # 5 updates x 8 agents x 5 steps
     assert all(p["wall_seconds"] > 0 for p in ph["phases"])
+    # the unit sizes are a record of params.yaml's values (the phases' frames are what training read)
+    assert (ph["frames_per_unit"], ph["samples_per_unit"]) == (200, 200)
     metrics = json.loads((out / "dvclive/metrics.json").read_text())
     assert metrics["frames"] == ph["phases"][1]["end_frames"]
     assert (out / "dvclive/plots/metrics/bc/loss.tsv").exists() and (out / "dvclive/plots/metrics/drl/loss.tsv").exists()
@@ -76,10 +78,10 @@ def test_datasets_and_train_stage_outputs(tmp_path):
 
 def test_train_stage_rejects_before_loading(tmp_path):
     (tmp_path / "data/scenes").mkdir(parents=True)
-    with pytest.raises(ConfigError, match="unknown schedule 'nope'; valid: a"):
+    with pytest.raises(ConfigError, match="unknown schedule 'nope': not in train_plan.settings .*planned: a"):
         train_stage.run("nope", 0, _params(a={"phases": [{"algorithm": "drl", "budget": {"units": 1}}]}), root=tmp_path)
     bad = _params(a={"phases": [{"algorithm": "drl", "budget": {"units": 1}}], "scenes": ["g"]})
-    with pytest.raises(ConfigError, match="scene 'g' is not built; valid: none"):
+    with pytest.raises(ConfigError, match="scene 'g' is not built; run `dvc repro`"):
         train_stage.run("a", 0, bad, root=tmp_path)
 
 
@@ -173,3 +175,90 @@ def test_the_train_stages_continue_from_the_longest_listed_prefix_and_match_trai
     params["schedules"]["il1_drl1"] = {"phases": [params["schedules"]["il1"]["phases"][0], drl]}
     with pytest.raises(Exception, match="il1.pt: written after 1 phases that are not the first 1"):
         train_stage.run("il1_drl1", 0, params, root=tmp_path, continue_prefix=True)
+
+
+@pytest.mark.parametrize("algorithm", ["drl", "bc", "dagger", "gail"])
+def test_each_algorithm_trains_on_its_planned_settings_alone(tmp_path, algorithm):
+    """The train stage builds its config from the schedule's settings in train_plan; every other
+    section refuses to be read. A phase of each registered algorithm, with the quality monitor,
+    runs so: what its registry entry declares (`config`, `reads`) is all it reads, so DVC tracks
+    every setting the stage uses."""
+    from pipeline.nav.algorithms.registry import ALGORITHMS
+    from pipeline.nav.plan import Unlisted, scoped_config, train_plan
+
+    assert set(ALGORITHMS) == {"drl", "bc", "dagger", "gail"}
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    params = _params(one={"phases": [{"algorithm": algorithm, "budget": {"units": 1}}]})
+    params["train"]["dagger"] = {"batch_size": 32, "num_envs_per_scene": 4, "rollout_steps": 5, "updates_per_round": 2}
+    params["train"]["monitor"] = {"points": 2, "starts_per_target": 2, "max_steps": 30}
+    params["train_plan"] = train_plan(params)
+    settings = params["train_plan"]["settings"]["one"]
+    cfg = scoped_config(settings["train"], [algorithm], params["train"])
+    unlisted = {s for s in ("env", "drl", "bc", "dagger", "gail") if isinstance(getattr(cfg, s), Unlisted)}
+    assert unlisted == {"env", "drl", "bc", "dagger", "gail"} - {ALGORITHMS[algorithm].config, *ALGORITHMS[algorithm].reads}
+    result = train_stage.run("one", 0, params, root=tmp_path)
+    assert [p["algorithm"] for p in result.phases] == [algorithm] and result.phases[0]["frames"] >= 200
+    assert json.loads((tmp_path / "models/nav/one/seed0/quality.json").read_text())["records"]
+
+
+def test_a_section_the_settings_do_not_list_refuses_to_be_read():
+    from pipeline.config import compose
+    from pipeline.nav.plan import scoped_config
+
+    settings = compose([])["train_plan"]["settings"]
+    drl = scoped_config(settings["drl1"]["train"], ["drl"])
+    assert drl.drl.lr == 1e-3 and drl.env.goal_reward == 10.0 and tuple(drl.bc.forms) == ("current", "path")
+    with pytest.raises(ConfigError, match=r"train\.bc\.lr: read by a run whose schedule's settings do not list train\.bc"):
+        drl.bc.lr
+    with pytest.raises(ConfigError, match=r"train\.dagger\.beta0"):
+        scoped_config(settings["il1"]["train"], ["bc"]).dagger.beta0
+
+
+def test_an_algorithm_defined_in_this_test_trains_through_the_train_stage(tmp_path, monkeypatch):
+    """The trainer protocol, proved on an algorithm the pipeline does not know: its class (here,
+    in the test) and one registry entry are all it takes when it reads an existing config section;
+    the schedule parser, the plan's settings, the runner's lr, log and checkpoints, the curves and
+    the outputs follow from the entry. Its update is a real optimiser step on a toy objective
+    (weight decay toward zero), logging one statistic of its own."""
+    import torch
+
+    from pipeline.nav.algorithms.registry import ALGORITHMS, Algorithm
+    from pipeline.nav.plan import SHARED, train_plan
+
+    class Shrink:
+        def __init__(self, model, cfg):
+            self.params = [p for p in model.parameters() if p.requires_grad]
+            self.opt = torch.optim.SGD(self.params, lr=cfg.lr)
+
+        def update(self, lr):
+            for group in self.opt.param_groups:
+                group["lr"] = lr
+            loss = sum((p ** 2).sum() for p in self.params)
+            self.opt.zero_grad()
+            loss.backward()
+            self.opt.step()
+            value = float(loss.detach())
+            return {"frames": 64, "loss": value, "shrink_norm": value ** 0.5}
+
+        def state_dict(self):
+            return {"opt": self.opt.state_dict()}
+
+        def load_state_dict(self, state):
+            self.opt.load_state_dict(state["opt"])
+
+    monkeypatch.setitem(ALGORITHMS, "shrink", Algorithm(
+        label="Shrink", colour="tab:gray", unit="samples", episodes=False, config="bc",
+        make=lambda model, scenes, bc_data, cfg, gen, rng: Shrink(model, cfg.bc), logged=("shrink_norm",)))
+    (tmp_path / "data/experts").mkdir(parents=True)
+    _build(tmp_path)
+    params = _params(shrink1={"phases": [{"algorithm": "shrink", "budget": {"frames": 640}}]})
+    params["train_plan"] = train_plan(params)
+    assert set(params["train_plan"]["settings"]["shrink1"]["train"]) <= {*SHARED, "bc"}
+    result = train_stage.run("shrink1", 0, params, root=tmp_path)
+    assert [(p["algorithm"], p["frames"], p["updates"]) for p in result.phases] == [("shrink", 640, 10)]
+    norms = [h["shrink_norm"] for h in result.history]
+    assert len(norms) == 10 and norms[-1] < norms[0]
+    out = tmp_path / "models/nav/shrink1/seed0"
+    assert (out / "dvclive/plots/metrics/shrink/shrink_norm.tsv").exists() and (out / "curves.png").exists()
+    assert load_model(out / "model.pt").hidden == 16

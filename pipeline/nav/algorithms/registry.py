@@ -1,14 +1,15 @@
 """The navigation training algorithms, one entry each: the schedule parser, the runner, the
-training curves and the report read what an algorithm is from here.
+training curves, the training plan and the report read what an algorithm is from here.
 
 Adding an algorithm takes its module under ``pipeline/nav/algorithms/`` (a :class:`Trainer`, with
 its config dataclass holding ``lr`` and ``anneal_lr``), one entry in ``ALGORITHMS`` (with the
-statistics it wants logged beyond :data:`LOGGED`), and its config: a field of
-:class:`pipeline.nav.schedule.TrainConfig`, its section in ``conf/train/default.yaml``, and
-``train.<section>`` in the train stage's params in ``dvc.yaml`` (where the module also joins the
-deps of the stages that import the registry; ``tests/foundation/test_dvc_deps.py`` names them).
-A schedule in ``conf/schedule/`` names it. GAIL (``gail.py``) was added so: 6 files outside the
-tests, plus the reward hook it needed once (``A2C.rollout_rewards``).
+statistics it wants logged beyond :data:`LOGGED`, and the other config sections it reads), and its
+config: a field of :class:`pipeline.nav.schedule.TrainConfig` and its section in
+``conf/train/default.yaml``. The train stages' params follow by themselves (``train_plan``,
+:mod:`pipeline.nav.plan`); the module joins the deps of the stages that import the registry
+(``tests/foundation/test_dvc_deps.py`` names them). A schedule in ``conf/schedule/`` or an
+override names it. GAIL (``gail.py``) was added when dvc.yaml still listed every section by hand:
+6 files outside the tests then, 5 now, plus the reward hook it needed once (``A2C.rollout_rewards``).
 """
 
 from __future__ import annotations
@@ -73,6 +74,9 @@ class Algorithm:
     config: str      # its section of TrainConfig (train.<config>)
     make: Callable[..., Trainer]  # (model, scenes, bc_data, cfg: TrainConfig, gen, rng) -> Trainer
     logged: tuple[str, ...] = ()  # statistics of its updates the training log averages beyond LOGGED
+    reads: tuple[str, ...] = ()
+    """the sections of TrainConfig ``make`` reads besides ``config`` (a train stage's params are
+    these sections of the algorithms it runs, and nothing else: pipeline.nav.plan)"""
 
 
 def _a2c(model, scenes, bc_data, cfg, gen: torch.Generator, rng: np.random.Generator) -> Trainer:
@@ -92,12 +96,13 @@ def _gail(model, scenes, bc_data, cfg, gen: torch.Generator, rng: np.random.Gene
 
 
 ALGORITHMS: dict[str, Algorithm] = {
-    "drl": Algorithm(label="DRL", colour="tab:blue", unit="frames", episodes=True, config="drl", make=_a2c),
+    "drl": Algorithm(label="DRL", colour="tab:blue", unit="frames", episodes=True, config="drl", make=_a2c,
+                     reads=("env",)),
     "bc": Algorithm(label="IL (BC)", colour="tab:orange", unit="samples", episodes=False, config="bc", make=_bc),
     "dagger": Algorithm(label="IL (DAgger)", colour="tab:green", unit="samples", episodes=False, config="dagger",
                         make=_dagger),
     "gail": Algorithm(label="GAIL", colour="tab:purple", unit="frames", episodes=True, config="gail", make=_gail,
-                      logged=("d_loss", "d_expert", "d_policy", "gail_reward")),
+                      logged=("d_loss", "d_expert", "d_policy", "gail_reward"), reads=("drl", "env")),
 }
 ALIASES = {"a2c": "drl", "il": "bc"}  # other names a schedule may use
 
