@@ -8,7 +8,13 @@ Per scene (EfficientNet features as the dumps hold them, cosine between two stat
 - **far max**: the highest cosine between two states at least ``FAR_MOVES`` moves apart (the pair a
   policy that takes one for the other walks off from);
 - **far median**: over states, the median of each state's highest cosine to a state that far;
-- **far >= 0.95**: share of states with a state that far at cosine 0.95 or more.
+- **far >= 0.95**: share of states with a state that far at cosine 0.95 or more;
+- **nearest view >= 7 moves**: share of states whose most similar other view (the highest cosine)
+  lies 7 or more moves away: a target whose view looks more like a place elsewhere than like its
+  own surroundings. An image-goal policy that generalises by likeness walks to that place: on
+  seed 0's 30 unseen targets (IL 2 with ``train.bc.batch_size=1024``) the 7 targets of this kind
+  were the 7 with the highest median steps over the shortest path (17-909x; the other 23: 1.1-15.8x),
+  the two never reached among them (``benchmarks/bc_sweep.md``).
 
 Not a test: it reads dumps that a run built. The numbers it gave: ``benchmarks/scene_views.md``.
 """
@@ -37,6 +43,7 @@ def view_stats(path: Path) -> dict[str, float]:
     cos = cosines(scene.features())
     far = np.where(moves >= FAR_MOVES, cos, -np.inf)
     far_best = far.max(axis=1)
+    nearest_view = np.where(np.eye(n, dtype=bool), -np.inf, cos).argmax(axis=1)
     return {
         "scene": path.stem, "states": n,
         "twins >= 0.99 %": 100 * float((cos.max(axis=1) >= 0.99).mean()),
@@ -44,6 +51,7 @@ def view_stats(path: Path) -> dict[str, float]:
         "far max": float(far_best.max()),
         "far median": float(np.median(far_best)),
         "far >= 0.95 %": 100 * float((far_best >= 0.95).mean()),
+        "nearest view >= 7 moves %": 100 * float((moves[np.arange(n), nearest_view] >= 7).mean()),
     }
 
 

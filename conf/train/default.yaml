@@ -64,7 +64,7 @@ drl:
   # (square average initialised to 1, eps 0.1 inside the root) does
   rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 1.0e-5, eps_inside_sqrt: false, init_square_avg: 0.0}
 bc:
-  batch_size: 4096                    # one scene per minibatch; large batches amortise the first layer (2.5k vs 0.47k samples/s at 1024)
+  batch_size: 4096                    # one scene per minibatch; 22k samples/s against 11k at 1024 (2 AVX2 cores), but at every state 1024 learns more per second (benchmarks/bc_sweep.md)
   lr: 1.0e-3
   anneal_lr: true
   forms: [current, path]              # Kim's two history forms, both

@@ -1,0 +1,120 @@
+"""IL at every training state: which BC minibatch and learning rate reach quality on unseen targets soonest.
+
+  python benchmarks/bc_sweep.py --out /tmp/bc_sweep                   # the variants in VARIANTS, one at a time
+  python benchmarks/bc_sweep.py --out /tmp/bc_sweep b1024 b512        # some of them
+  python benchmarks/bc_sweep.py --out /tmp/bc_sweep_s1 --seed 1 base b1024   # on split 1
+  python benchmarks/bc_sweep.py --out /tmp/bc_sweep --table           # only print the table of what is there
+
+Every variant is one rung of the coverage ladder: a schedule trained with every non-evaluation state
+as a training target, through the coverage stage's own code (``python -m pipeline.stages.coverage``,
+so the BC samples, the training loop and the evaluation are the pipeline's), with params composed
+from ``conf/`` plus the variant's overrides, and scored on split ``--seed``'s unseen targets (100
+starts each, the evaluation cap, stochastic policy). Needs the checkout's ``data/scenes``,
+``data/experts`` and ``data/splits/seed<k>`` (``dvc repro splits`` builds them). Writes
+``<out>/<variant>/`` (the stage's files and the params it ran with) and prints one table: success
+at the cap and within 500 steps, mean steps (a failure counts the cap), SPL, the share of (scene,
+target) pairs whose median over starts is within 2x the shortest path, held-out BC accuracy (the
+expert's actions on samples of the unseen targets), training seconds. Variants run one after
+another, so their seconds are comparable on one machine; nothing else should run beside it.
+
+Not a test. The numbers it gave: ``benchmarks/bc_sweep.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+VARIANTS: dict[str, tuple[str, list[str]]] = {
+    "base": ("il1", []),
+    "lr3e-3": ("il1", ["train.bc.lr=3e-3"]),
+    "lr1e-2": ("il1", ["train.bc.lr=1e-2"]),
+    "b2048": ("il1", ["train.bc.batch_size=2048"]),
+    "b1024": ("il1", ["train.bc.batch_size=1024"]),
+    "b512": ("il1", ["train.bc.batch_size=512"]),
+    "il2-b1024": ("il2", ["train.bc.batch_size=1024"]),
+    "dagger1": ("dagger1", []),
+    "dagger1-b1024": ("dagger1", ["train.dagger.batch_size=1024"]),
+    "il1_drl1-b1024": ("il1_drl1", ["train.bc.batch_size=1024"]),
+}
+"""name -> (schedule, overrides of the composed config)"""
+
+
+def run_variant(name: str, seed: int, out: Path) -> None:
+    sys.path.insert(0, str(ROOT))
+    from pipeline.config import compose, dump
+    from pipeline.nav.coverage import rung_dir
+
+    schedule, overrides = VARIANTS[name]
+    params = compose([f"coverage.seeds=[{seed}]", "coverage.rungs=[null]", f"coverage.schedules=[{schedule}]",
+                      *overrides])
+    dest = out / name
+    shutil.rmtree(dest, ignore_errors=True)
+    out.mkdir(parents=True, exist_ok=True)
+    params_file = out / f"{name}.params.yaml"
+    params_file.write_text(dump(params))
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "pipeline.stages.coverage", "--seed", str(seed), "--rung", "None",
+                    "--schedule", schedule, "--params", str(params_file)], cwd=ROOT, check=True,
+                   env={**os.environ, "PYGLET_HEADLESS": "true"})
+    shutil.copytree(rung_dir(seed, "None", schedule, ROOT), dest)
+    params_file.rename(dest / "params.yaml")
+    (dest / "wall_seconds.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
+
+
+def table(out: Path, names: list[str]) -> str:
+    import numpy as np
+    import pandas as pd
+
+    sys.path.insert(0, str(ROOT))
+    from pipeline.nav.ladder import ladder_table
+
+    rows = []
+    for name in names:
+        if not (out / name / "summary.json").exists():
+            continue
+        summary = json.loads((out / name / "summary.json").read_text())
+        records = pd.read_csv(out / name / "episodes.csv")
+        cap = 10_000
+        t = ladder_table(records, cap=cap, short_cap=500).iloc[0]
+        rows.append({
+            "variant": name, "schedule": VARIANTS[name][0] if name in VARIANTS else summary["schedule"],
+            "overrides": " ".join(VARIANTS.get(name, ("", []))[1]) or "(default)",
+            "success": f"{100 * t['success']:.1f} %", "within 500": f"{100 * t['within 500']:.1f} %",
+            "mean steps": f"{np.where(records['success'], records['steps'], cap).mean():,.0f}",
+            "SPL": f"{t['SPL']:.3f}", "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %",
+            "held-out BC acc": f"{100 * np.mean(list(summary['heldout_accuracy'].values())):.1f} %",
+            "updates": sum(int(p["updates"]) for p in summary["phases"]),
+            "train s": summary["train_seconds"],
+        })
+    return pd.DataFrame(rows).to_markdown(index=False)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("variants", nargs="*", help=f"which of {', '.join(VARIANTS)} (default: all)")
+    ap.add_argument("--out", type=Path, required=True, help="where each variant's files go")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--table", action="store_true", help="only print the table of the variants already in --out")
+    args = ap.parse_args(argv)
+    names = args.variants or list(VARIANTS)
+    unknown = [n for n in names if n not in VARIANTS]
+    if unknown:
+        ap.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
+    if not args.table:
+        for name in names:
+            run_variant(name, args.seed, args.out)
+    print(table(args.out, names))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
