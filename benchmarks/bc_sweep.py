@@ -41,6 +41,7 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "b1024": ("il1", ["train.bc.batch_size=1024"]),
     "b512": ("il1", ["train.bc.batch_size=512"]),
     "il2-b1024": ("il2", ["train.bc.batch_size=1024"]),
+    "il2-b512": ("il2", ["train.bc.batch_size=512"]),
     "dagger1": ("dagger1", []),
     "dagger1-b1024": ("dagger1", ["train.dagger.batch_size=1024"]),
     "il1_drl1-b1024": ("il1_drl1", ["train.bc.batch_size=1024"]),
