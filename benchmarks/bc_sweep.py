@@ -10,7 +10,7 @@ as a training target, through the coverage stage's own code (``python -m pipelin
 so the BC samples, the training loop and the evaluation are the pipeline's), with params composed
 from ``conf/`` plus the variant's overrides, and scored on split ``--seed``'s unseen targets (100
 starts each, the evaluation cap, stochastic policy). Needs the checkout's ``data/scenes``,
-``data/experts`` and ``data/splits/seed<k>`` (``dvc repro splits`` builds them). Writes
+``data/experts`` and ``data/splits/seed<k>`` (``dvc repro splits experts`` builds them). Writes
 ``<out>/<variant>/`` (the stage's files and the params it ran with) and prints one table: success
 at the cap and within 500 steps, mean steps (a failure counts the cap), SPL, the share of (scene,
 target) pairs whose median over starts is within 2x the shortest path, held-out BC accuracy (the
