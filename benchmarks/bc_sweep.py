@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 VARIANTS: dict[str, tuple[str, list[str]]] = {
     "base": ("il1", []),
@@ -50,7 +51,6 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
 
 
 def run_variant(name: str, seed: int, out: Path) -> None:
-    sys.path.insert(0, str(ROOT))
     from pipeline.config import compose, dump
     from pipeline.nav.coverage import rung_dir
 
@@ -75,7 +75,7 @@ def table(out: Path, names: list[str]) -> str:
     import numpy as np
     import pandas as pd
 
-    sys.path.insert(0, str(ROOT))
+    from pipeline.common.params import get, load_params
     from pipeline.nav.ladder import ladder_table
 
     rows = []
@@ -83,14 +83,14 @@ def table(out: Path, names: list[str]) -> str:
         if not (out / name / "summary.json").exists():
             continue
         summary = json.loads((out / name / "summary.json").read_text())
-        records = pd.read_csv(out / name / "episodes.csv")
-        cap = 10_000
-        t = ladder_table(records, cap=cap, short_cap=500).iloc[0]
+        params = load_params(out / name / "params.yaml")
+        short_cap = int(get(params, "coverage.short_cap"))
+        records = pd.read_csv(out / name / "episodes.csv")  # a failure's steps are the cap
+        t = ladder_table(records, cap=int(get(params, "evaluation.max_steps")), short_cap=short_cap).iloc[0]
         rows.append({
-            "variant": name, "schedule": VARIANTS[name][0] if name in VARIANTS else summary["schedule"],
-            "overrides": " ".join(VARIANTS.get(name, ("", []))[1]) or "(default)",
-            "success": f"{100 * t['success']:.1f} %", "within 500": f"{100 * t['within 500']:.1f} %",
-            "mean steps": f"{np.where(records['success'], records['steps'], cap).mean():,.0f}",
+            "variant": name, "schedule": summary["schedule"], "overrides": " ".join(VARIANTS[name][1]) or "(default)",
+            "success": f"{100 * t['success']:.1f} %", f"within {short_cap}": f"{100 * t[f'within {short_cap}']:.1f} %",
+            "mean steps": f"{records['steps'].mean():,.0f}",
             "SPL": f"{t['SPL']:.3f}", "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %",
             "held-out BC acc": f"{100 * np.mean(list(summary['heldout_accuracy'].values())):.1f} %",
             "updates": sum(int(p["updates"]) for p in summary["phases"]),

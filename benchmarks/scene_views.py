@@ -28,6 +28,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+NEAR_VIEW_MOVES = 7
+"""a state whose most similar other view lies this many moves away or more looks like somewhere else"""
+
 
 def view_stats(path: Path) -> dict[str, float]:
     from pipeline.scenes.contract import read_scene
@@ -43,7 +46,7 @@ def view_stats(path: Path) -> dict[str, float]:
     cos = cosines(scene.features())
     far = np.where(moves >= FAR_MOVES, cos, -np.inf)
     far_best = far.max(axis=1)
-    nearest_view = np.where(np.eye(n, dtype=bool), -np.inf, cos).argmax(axis=1)
+    nearest_view = cos.argmax(axis=1)  # cosines() puts -inf on the diagonal: a state's twin (Lookalikes.twin)
     return {
         "scene": path.stem, "states": n,
         "twins >= 0.99 %": 100 * float((cos.max(axis=1) >= 0.99).mean()),
@@ -51,7 +54,7 @@ def view_stats(path: Path) -> dict[str, float]:
         "far max": float(far_best.max()),
         "far median": float(np.median(far_best)),
         "far >= 0.95 %": 100 * float((far_best >= 0.95).mean()),
-        "nearest view >= 7 moves %": 100 * float((moves[np.arange(n), nearest_view] >= 7).mean()),
+        f"nearest view >= {NEAR_VIEW_MOVES} moves %": 100 * float((moves[np.arange(n), nearest_view] >= NEAR_VIEW_MOVES).mean()),
     }
 
 
