@@ -17,6 +17,10 @@ target) pairs whose median over starts is within 2x the shortest path, held-out 
 expert's actions on samples of the unseen targets), training seconds. Variants run one after
 another, so their seconds are comparable on one machine; nothing else should run beside it.
 
+The ``-even`` variants train with :func:`even_scene_round` as BC's minibatch plan (every scene the
+same number of optimiser steps), a candidate measured here before it moves into the pipeline.
+``benchmarks/temper_probe.py`` re-scores any variant's network (tempered policy, training targets).
+
 Not a test. The numbers it gave: ``benchmarks/bc_sweep.md``.
 """
 
@@ -30,6 +34,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -46,8 +52,44 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "dagger1": ("dagger1", []),
     "dagger1-b1024": ("dagger1", ["train.dagger.batch_size=1024"]),
     "il1_drl1-b1024": ("il1_drl1", ["train.bc.batch_size=1024"]),
+    "il1_drl1-b1024-progress": ("il1_drl1", ["train.bc.batch_size=1024", "train.env.progress_reward=0.1"]),
+    "b1024-even": ("il1", ["train.bc.batch_size=1024"]),
+    "il2-b1024-even": ("il2", ["train.bc.batch_size=1024"]),
 }
 """name -> (schedule, overrides of the composed config)"""
+
+EVEN_SCENES = {"b1024-even", "il2-b1024-even"}
+"""variants trained with :func:`even_scene_round` in place of BC's epoch plan (a candidate, not yet in
+``pipeline/nav/algorithms/bc.py``: editing that file changes the code every committed training
+stage depends on, so it moves there with the next canonical rerun)"""
+
+
+def even_scene_round(self) -> None:
+    """BC's minibatch plan with every scene given the same number of optimiser steps.
+
+    BC's own plan (``BC._new_epoch``) visits every sample once an epoch, so a scene's share of the
+    steps is its share of the samples: with every state a training target, bathroom_02 holds 3.3 %
+    of the 1.9M samples and living_room_03 41.4 %, and the small scenes' heads get a few hundred
+    steps. Here one "epoch" is one round: the next minibatch of every scene, in a shuffled scene
+    order; each scene walks its own shuffled samples and is reshuffled when they run out, so a small
+    scene's samples are reused and a large scene's are not all seen within a unit. (Resume
+    checkpoints do not keep the per-scene positions: a benchmark run is not resumed.)"""
+    b = self.cfg.batch_size
+    if not self.perms:
+        self.perms = [self.rng.permutation(len(t)) for t in self.target]
+        self._cursor = [0] * len(self.perms)
+    rows = []
+    for i in self.rng.permutation(len(self.perms)):
+        if self._cursor[i] >= len(self.perms[i]):
+            self.perms[i] = self.rng.permutation(len(self.perms[i]))
+            self._cursor[i] = 0
+        start = self._cursor[i]
+        stop = min(start + b, len(self.perms[i]))
+        rows.append((int(i), start, stop))
+        self._cursor[i] = stop
+    self.plan = np.array(rows, np.int64).reshape(-1, 3)
+    self.pos = 0
+    self.epoch += 1
 
 
 def run_variant(name: str, seed: int, out: Path) -> None:
@@ -63,9 +105,9 @@ def run_variant(name: str, seed: int, out: Path) -> None:
     params_file = out / f"{name}.params.yaml"
     params_file.write_text(dump(params))
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pipeline.stages.coverage", "--seed", str(seed), "--rung", "None",
-                    "--schedule", schedule, "--params", str(params_file)], cwd=ROOT, check=True,
-                   env={**os.environ, "PYGLET_HEADLESS": "true"})
+    stage = ["--seed", str(seed), "--rung", "None", "--schedule", schedule, "--params", str(params_file)]
+    runner = [str(Path(__file__).resolve()), "--stage-even-scenes"] if name in EVEN_SCENES else ["-m", "pipeline.stages.coverage"]
+    subprocess.run([sys.executable, *runner, *stage], cwd=ROOT, check=True, env={**os.environ, "PYGLET_HEADLESS": "true"})
     shutil.copytree(rung_dir(seed, "None", schedule, ROOT), dest)
     params_file.rename(dest / "params.yaml")
     (dest / "wall_seconds.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
@@ -88,7 +130,8 @@ def table(out: Path, names: list[str]) -> str:
         records = pd.read_csv(out / name / "episodes.csv")  # a failure's steps are the cap
         t = ladder_table(records, cap=int(get(params, "evaluation.max_steps")), short_cap=short_cap).iloc[0]
         rows.append({
-            "variant": name, "schedule": summary["schedule"], "overrides": " ".join(VARIANTS[name][1]) or "(default)",
+            "variant": name, "schedule": summary["schedule"], "overrides": (" ".join(VARIANTS[name][1]) or "(default)")
+            + (", every scene the same steps" if name in EVEN_SCENES else ""),
             "success": f"{100 * t['success']:.1f} %", f"within {short_cap}": f"{100 * t[f'within {short_cap}']:.1f} %",
             "mean steps": f"{records['steps'].mean():,.0f}",
             "SPL": f"{t['SPL']:.3f}", "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %",
@@ -100,6 +143,13 @@ def table(out: Path, names: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--stage-even-scenes"]:  # the coverage stage, with even_scene_round as BC's plan
+        import pipeline.stages.coverage as coverage
+        from pipeline.nav.algorithms.bc import BC
+
+        BC._new_epoch = even_scene_round
+        return coverage.main(argv[1:])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("variants", nargs="*", help=f"which of {', '.join(VARIANTS)} (default: all)")
     ap.add_argument("--out", type=Path, required=True, help="where each variant's files go")
