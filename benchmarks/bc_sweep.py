@@ -18,7 +18,7 @@ expert's actions on samples of the unseen targets), training seconds. Variants r
 another, so their seconds are comparable on one machine; nothing else should run beside it.
 
 The ``-even`` variants train with :func:`even_scene_round` as BC's minibatch plan (every scene the
-same number of optimiser steps), a candidate measured here before it moves into the pipeline.
+same number of optimiser steps), a candidate plan measured here (it did not earn a place in BC).
 ``benchmarks/temper_probe.py`` re-scores any variant's network (tempered policy, training targets).
 
 Not a test. The numbers it gave: ``benchmarks/bc_sweep.md``.
@@ -55,13 +55,14 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "il1_drl1-b1024-progress": ("il1_drl1", ["train.bc.batch_size=1024", "train.env.progress_reward=0.1"]),
     "b1024-even": ("il1", ["train.bc.batch_size=1024"]),
     "il2-b1024-even": ("il2", ["train.bc.batch_size=1024"]),
+    "il4-b1024": ("il2", ["train.bc.batch_size=1024", "train.samples_per_unit=6000000"]),
 }
 """name -> (schedule, overrides of the composed config)"""
 
 EVEN_SCENES = {"b1024-even", "il2-b1024-even"}
-"""variants trained with :func:`even_scene_round` in place of BC's epoch plan (a candidate, not yet in
-``pipeline/nav/algorithms/bc.py``: editing that file changes the code every committed training
-stage depends on, so it moves there with the next canonical rerun)"""
+"""variants trained with :func:`even_scene_round` in place of BC's epoch plan: a candidate tried here
+rather than in ``pipeline/nav/algorithms/bc.py`` (that file is code every committed training stage
+depends on); measured on two splits, it did not earn a place there (``bc_sweep.md``)"""
 
 
 def even_scene_round(self) -> None:
