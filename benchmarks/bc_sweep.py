@@ -70,8 +70,8 @@ def even_scene_round(self) -> None:
 
     BC's own plan (``BC._new_epoch``) visits every sample once an epoch, so a scene's share of the
     steps is its share of the samples: with every state a training target, bathroom_02 holds 3.3 %
-    of the 1.9M samples and living_room_03 41.4 %, and the small scenes' heads get a few hundred
-    steps. Here one "epoch" is one round: the next minibatch of every scene, in a shuffled scene
+    of the 1.9M samples and living_room_03 41.4 %, and the three smallest scenes' heads get about
+    100, 170 and 290 of a 2,935-step unit. Here one "epoch" is one round: the next minibatch of every scene, in a shuffled scene
     order; each scene walks its own shuffled samples and is reshuffled when they run out, so a small
     scene's samples are reused and a large scene's are not all seen within a unit. (Resume
     checkpoints do not keep the per-scene positions: a benchmark run is not resumed.)"""
@@ -115,7 +115,6 @@ def run_variant(name: str, seed: int, out: Path) -> None:
 
 
 def table(out: Path, names: list[str]) -> str:
-    import numpy as np
     import pandas as pd
 
     from pipeline.common.params import get, load_params

@@ -32,11 +32,9 @@ sys.path.insert(0, str(ROOT))
 
 
 def tempered(model, tau: float):
-    """``model`` with every head's policy logits divided by ``tau`` (in place; returns it)."""
+    """``model`` with every head's policy logits divided by ``tau`` > 0 (in place; returns it)."""
     import torch
 
-    if not tau > 0:
-        raise ValueError(f"--tau: {tau} is not a positive temperature")
     with torch.no_grad():
         for head in model.heads:
             head.policy.weight.div_(tau)
@@ -44,55 +42,75 @@ def tempered(model, tau: float):
     return model
 
 
-def score(run_dir: Path, tau: float, scene_dir: Path):
+class Run:
+    """One variant directory, read once: its summary, params, scenes and splits, and the network at a
+    temperature (a fresh copy from ``model.pt`` each time)."""
+
+    def __init__(self, run_dir: Path, scene_dir: Path) -> None:
+        from pipeline.common.params import get, load_params
+        from pipeline.nav.splits import Split
+        from pipeline.scenes.contract import read_scene
+
+        self.dir = run_dir
+        self.summary = json.loads((run_dir / "summary.json").read_text())
+        self.params = load_params(run_dir / "params.yaml")
+        self.names = list(get(self.params, "scenes.names"))
+        self.scene_dir = scene_dir
+        self.scenes = {n: read_scene(scene_dir / f"{n}.h5", load_observation=False, check_distances=False)
+                       for n in self.names}
+        self.splits = {n: Split.from_dict(json.loads((run_dir / "splits" / f"{n}.json").read_text())) for n in self.names}
+
+    def model(self, tau: float):
+        from pipeline.nav.model import load_model
+
+        return tempered(load_model(self.dir / "model.pt").eval(), tau)
+
+
+def score(run: Run, tau: float):
     """The variant's unseen-target trials re-run at ``tau``: a records frame like the coverage stage's."""
     import numpy as np
     import pandas as pd
     import torch
 
-    from pipeline.common.params import get, load_params
+    from pipeline.common.params import get
     from pipeline.common.seeding import derive_seed
     from pipeline.nav.evaluation import check_compatible, episodes_for, run_episodes
-    from pipeline.nav.model import load_model
-    from pipeline.nav.splits import Split
-    from pipeline.scenes.contract import read_scene
     from pipeline.scenes.graph import distances_to
 
-    summary = json.loads((run_dir / "summary.json").read_text())
-    params = load_params(run_dir / "params.yaml")
-    seed, schedule = int(summary["seed"]), summary["schedule"]
-    model = tempered(load_model(run_dir / "model.pt").eval(), tau)
+    seed, schedule = int(run.summary["seed"]), run.summary["schedule"]
+    model = run.model(tau)
     frames = []
-    for name in get(params, "scenes.names"):
-        scene = read_scene(scene_dir / f"{name}.h5", load_observation=False, check_distances=False)
-        split = Split.from_dict(json.loads((run_dir / "splits" / f"{name}.json").read_text()))
-        targets, starts = episodes_for(split)
+    for name in run.names:
+        scene = run.scenes[name]
+        targets, starts = episodes_for(run.splits[name])
         uniq, inv = np.unique(targets, return_inverse=True)
         dist = distances_to(scene.graph, uniq)
-        gen = torch.Generator().manual_seed(derive_seed(int(get(params, "evaluation.seed")), schedule, seed, name))
+        gen = torch.Generator().manual_seed(derive_seed(int(get(run.params, "evaluation.seed")), schedule, seed, name))
         batch = run_episodes(model, check_compatible(model, name, scene.feature_dim), scene.features(0), scene.graph,
-                             targets, starts, max_steps=int(get(params, "evaluation.max_steps")), generator=gen)
-        frames.append(pd.DataFrame({"schedule": schedule, "seed": seed, "rung": summary["rung"], "scene": name,
+                             targets, starts, max_steps=int(get(run.params, "evaluation.max_steps")), generator=gen)
+        frames.append(pd.DataFrame({"schedule": schedule, "seed": seed, "rung": run.summary["rung"], "scene": name,
                                     "target": batch.target, "start": batch.start, "steps": batch.steps,
                                     "success": batch.success, "shortest": dist[inv, starts], "nearest": np.nan,
                                     "train_targets": np.nan}))
-    return pd.concat(frames, ignore_index=True), params
+    return pd.concat(frames, ignore_index=True)
 
 
-def training_ratios(run_dir: Path, tau: float, scene_dir: Path, experts_dir: Path) -> dict[str, float]:
-    """The training monitor's training-target probe (``train.monitor`` of the variant's params) on
-    the network at ``tau``: mean episode length over the mean shortest path, per scene."""
-    from pipeline.common.params import get, load_params
+def training_probe(run: Run, experts_dir: Path):
+    """The training monitor's training-target probe (``train.monitor`` of the variant's params):
+    called on a network, mean episode length over the mean shortest path per scene (``ratio``)."""
+    from pipeline.common.params import get
     from pipeline.nav.inputs import load_scene_set
-    from pipeline.nav.model import load_model
     from pipeline.nav.quality import training_target_probe
 
-    params = load_params(run_dir / "params.yaml")
-    mc = get(params, "train.monitor")
-    scenes = load_scene_set(get(params, "scenes.names"), scene_dir, run_dir / "splits", experts_dir)
-    probe = training_target_probe(scenes, starts_per_target=int(mc["starts_per_target"]), max_steps=int(mc["max_steps"]),
-                                  seed=int(mc["seed"]), max_targets=int(mc["max_train_targets"]))
-    return {name: m["ratio"] for name, m in probe(tempered(load_model(run_dir / "model.pt").eval(), tau)).items()}
+    mc = get(run.params, "train.monitor")
+    scenes = load_scene_set(run.names, run.scene_dir, run.dir / "splits", experts_dir)
+    return training_target_probe(scenes, starts_per_target=int(mc["starts_per_target"]), max_steps=int(mc["max_steps"]),
+                                 seed=int(mc["seed"]), max_targets=int(mc["max_train_targets"]))
+
+
+def training_ratios(run: Run, tau: float, probe) -> dict[str, float]:
+    """``probe`` (:func:`training_probe`) on the network at ``tau``: length / shortest per scene."""
+    return {name: m["ratio"] for name, m in probe(run.model(tau)).items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,19 +137,21 @@ def main(argv: list[str] | None = None) -> int:
     if bad:
         ap.error(f"--tau {bad[0]}: a temperature must be positive")
     torch.set_num_threads(args.threads)
+    run = Run(args.run, args.scenes)
+    probe = training_probe(run, args.experts) if args.training_targets else None
+    short_cap, cap = int(get(run.params, "coverage.short_cap")), int(get(run.params, "evaluation.max_steps"))
     rows, per_target = [], {}
     for tau in args.tau:
         t0 = time.perf_counter()
-        records, params = score(args.run, tau, args.scenes)
-        short_cap = int(get(params, "coverage.short_cap"))
-        t = ladder_table(records, cap=int(get(params, "evaluation.max_steps")), short_cap=short_cap).iloc[0]
+        records = score(run, tau)
+        t = ladder_table(records, cap=cap, short_cap=short_cap).iloc[0]
         rows.append({"tau": tau, "success": f"{100 * t['success']:.1f} %",
                      f"within {short_cap}": f"{100 * t[f'within {short_cap}']:.1f} %",
                      "mean steps": f"{records['steps'].mean():,.0f}", "SPL": f"{t['SPL']:.3f}",
                      "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %", "seconds": f"{time.perf_counter() - t0:.0f}"})
         per_target[tau] = records.groupby(["scene", "target"])["success"].mean()
-        if args.training_targets:
-            ratios = training_ratios(args.run, tau, args.scenes, args.experts)
+        if probe is not None:
+            ratios = training_ratios(run, tau, probe)
             rows[-1]["training targets: length / shortest, mean (worst scene)"] = (
                 f"{sum(ratios.values()) / len(ratios):.2f} ({max(ratios.values()):.2f}, {max(ratios, key=ratios.get)})")
         print(rows[-1], file=sys.stderr, flush=True)
