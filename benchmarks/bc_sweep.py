@@ -93,53 +93,86 @@ def even_scene_round(self) -> None:
     self.epoch += 1
 
 
-def run_variant(name: str, seed: int, out: Path) -> None:
+def run_stage(dest: Path, schedule: str, overrides: list[str], seed: int, runner: list[str] | None = None) -> None:
+    """Train and score ``schedule`` at the rung of every state of split ``seed`` through the coverage
+    stage (``runner``: the interpreter arguments that run it; default ``-m pipeline.stages.coverage``),
+    with params composed from ``conf/`` plus ``overrides``; the stage's files, the params and the
+    wall seconds go to ``dest``."""
     from pipeline.config import compose, dump
     from pipeline.nav.coverage import rung_dir
 
-    schedule, overrides = VARIANTS[name]
     params = compose([f"coverage.seeds=[{seed}]", "coverage.rungs=[null]", f"coverage.schedules=[{schedule}]",
                       *overrides])
-    dest = out / name
     shutil.rmtree(dest, ignore_errors=True)
-    out.mkdir(parents=True, exist_ok=True)
-    params_file = out / f"{name}.params.yaml"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    params_file = dest.parent / f"{dest.name}.params.yaml"
     params_file.write_text(dump(params))
     t0 = time.perf_counter()
     stage = ["--seed", str(seed), "--rung", "None", "--schedule", schedule, "--params", str(params_file)]
-    runner = [str(Path(__file__).resolve()), "--stage-even-scenes"] if name in EVEN_SCENES else ["-m", "pipeline.stages.coverage"]
-    subprocess.run([sys.executable, *runner, *stage], cwd=ROOT, check=True, env={**os.environ, "PYGLET_HEADLESS": "true"})
+    subprocess.run([sys.executable, *(runner or ["-m", "pipeline.stages.coverage"]), *stage], cwd=ROOT, check=True,
+                   env={**os.environ, "PYGLET_HEADLESS": "true"})
     shutil.copytree(rung_dir(seed, "None", schedule, ROOT), dest)
     params_file.rename(dest / "params.yaml")
     (dest / "wall_seconds.txt").write_text(f"{time.perf_counter() - t0:.1f}\n")
 
 
-def table(out: Path, names: list[str]) -> str:
+def run_variant(name: str, seed: int, out: Path) -> None:
+    schedule, overrides = VARIANTS[name]
+    runner = [str(Path(__file__).resolve()), "--stage-even-scenes"] if name in EVEN_SCENES else None
+    run_stage(out / name, schedule, overrides, seed, runner)
+
+
+def summary_row(run_dir: Path) -> dict:
+    """One stage output's row: success at the cap and within the short cap, mean steps, SPL, pairs
+    within 2x, held-out BC accuracy, updates and training seconds."""
     import pandas as pd
 
     from pipeline.common.params import get, load_params
     from pipeline.nav.ladder import ladder_table
 
+    summary = json.loads((run_dir / "summary.json").read_text())
+    params = load_params(run_dir / "params.yaml")
+    short_cap = int(get(params, "coverage.short_cap"))
+    records = pd.read_csv(run_dir / "episodes.csv")  # a failure's steps are the cap
+    t = ladder_table(records, cap=int(get(params, "evaluation.max_steps")), short_cap=short_cap).iloc[0]
+    return {
+        "schedule": summary["schedule"],
+        "success": f"{100 * t['success']:.1f} %", f"within {short_cap}": f"{100 * t[f'within {short_cap}']:.1f} %",
+        "mean steps": f"{records['steps'].mean():,.0f}",
+        "SPL": f"{t['SPL']:.3f}", "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %",
+        "held-out BC acc": f"{100 * np.mean(list(summary['heldout_accuracy'].values())):.1f} %",
+        "updates": sum(int(p["updates"]) for p in summary["phases"]),
+        "train s": summary["train_seconds"],
+    }
+
+
+def table(out: Path, names: list[str]) -> str:
+    import pandas as pd
+
     rows = []
     for name in names:
         if not (out / name / "summary.json").exists():
             continue
-        summary = json.loads((out / name / "summary.json").read_text())
-        params = load_params(out / name / "params.yaml")
-        short_cap = int(get(params, "coverage.short_cap"))
-        records = pd.read_csv(out / name / "episodes.csv")  # a failure's steps are the cap
-        t = ladder_table(records, cap=int(get(params, "evaluation.max_steps")), short_cap=short_cap).iloc[0]
-        rows.append({
-            "variant": name, "schedule": summary["schedule"], "overrides": (" ".join(VARIANTS[name][1]) or "(default)")
-            + (", every scene the same steps" if name in EVEN_SCENES else ""),
-            "success": f"{100 * t['success']:.1f} %", f"within {short_cap}": f"{100 * t[f'within {short_cap}']:.1f} %",
-            "mean steps": f"{records['steps'].mean():,.0f}",
-            "SPL": f"{t['SPL']:.3f}", "pairs <= 2x": f"{100 * t['pairs <= 2x']:.1f} %",
-            "held-out BC acc": f"{100 * np.mean(list(summary['heldout_accuracy'].values())):.1f} %",
-            "updates": sum(int(p["updates"]) for p in summary["phases"]),
-            "train s": summary["train_seconds"],
-        })
+        row = summary_row(out / name)
+        overrides = (" ".join(VARIANTS[name][1]) or "(default)") + (", every scene the same steps" if name in EVEN_SCENES else "")
+        rows.append({"variant": name, "schedule": row.pop("schedule"), "overrides": overrides, **row})
     return pd.DataFrame(rows).to_markdown(index=False)
+
+
+def sweep_args(doc: str, variants, argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
+    """A sweep's command line: variant names (default: every one of ``variants``), ``--out``,
+    ``--seed``, ``--table``; an unknown name is refused with the known ones."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("variants", nargs="*", help=f"which of {', '.join(variants)} (default: all)")
+    ap.add_argument("--out", type=Path, required=True, help="where each variant's files go")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--table", action="store_true", help="only print the table(s) of the variants already in --out")
+    args = ap.parse_args(argv)
+    names = args.variants or list(variants)
+    unknown = [n for n in names if n not in variants]
+    if unknown:
+        ap.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(variants)}")
+    return args, names
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -150,16 +183,7 @@ def main(argv: list[str] | None = None) -> int:
 
         BC._new_epoch = even_scene_round
         return coverage.main(argv[1:])
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("variants", nargs="*", help=f"which of {', '.join(VARIANTS)} (default: all)")
-    ap.add_argument("--out", type=Path, required=True, help="where each variant's files go")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--table", action="store_true", help="only print the table of the variants already in --out")
-    args = ap.parse_args(argv)
-    names = args.variants or list(VARIANTS)
-    unknown = [n for n in names if n not in VARIANTS]
-    if unknown:
-        ap.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
+    args, names = sweep_args(__doc__, VARIANTS, argv)
     if not args.table:
         for name in names:
             run_variant(name, args.seed, args.out)

@@ -66,8 +66,10 @@ class Run:
         return tempered(load_model(self.dir / "model.pt").eval(), tau)
 
 
-def score(run: Run, tau: float):
-    """The variant's unseen-target trials re-run at ``tau``: a records frame like the coverage stage's."""
+def score(run: Run, tau: float, traces: dict | None = None):
+    """The variant's unseen-target trials re-run at ``tau``: a records frame like the coverage stage's.
+    With ``traces`` (a dict), ``traces[scene]`` gets the evaluator's trace of that scene's trials (the
+    (E,) state vector after every step)."""
     import numpy as np
     import pandas as pd
     import torch
@@ -87,7 +89,8 @@ def score(run: Run, tau: float):
         dist = distances_to(scene.graph, uniq)
         gen = torch.Generator().manual_seed(derive_seed(int(get(run.params, "evaluation.seed")), schedule, seed, name))
         batch = run_episodes(model, check_compatible(model, name, scene.feature_dim), scene.features(0), scene.graph,
-                             targets, starts, max_steps=int(get(run.params, "evaluation.max_steps")), generator=gen)
+                             targets, starts, max_steps=int(get(run.params, "evaluation.max_steps")), generator=gen,
+                             trace=None if traces is None else traces.setdefault(name, []))
         frames.append(pd.DataFrame({"schedule": schedule, "seed": seed, "rung": run.summary["rung"], "scene": name,
                                     "target": batch.target, "start": batch.start, "steps": batch.steps,
                                     "success": batch.success, "shortest": dist[inv, starts], "nearest": np.nan,
