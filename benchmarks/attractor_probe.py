@@ -14,7 +14,7 @@ its failed trials:
 - the share of those steps spent within 1, 2-3, 4-7 and 8+ moves of the target;
 - the states that hold the most of them: each one's distance to the target, its view's cosine with
   the target's view (EfficientNet features of crop 0, as the network sees them) and that cosine's
-  rank among the scene's states (0: the target itself), and its share of the tail;
+  rank among the scene's other states (1: the most similar view), and its share of the tail;
 - the share of the tail on or next to the target's most similar views (``--top`` of them, by
   feature cosine) and on or next to its nearest states in the network's own target embedding (the
   siamese layer on the view four times);
@@ -39,16 +39,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.temper_probe import Run, score  # noqa: E402
+from pipeline.scenes.lookalikes import cosines  # noqa: E402
 
 BANDS = ((1, 1), (2, 3), (4, 7), (8, None))
 """moves from the target, inclusive; None: no upper end"""
-
-
-def cosine_to(features, target: int):
-    import numpy as np
-
-    f = features / np.linalg.norm(features, axis=1, keepdims=True)
-    return f @ f[target]
 
 
 def tail_counts(trace, trial_idx, tail: int, cap: int):
@@ -68,12 +62,12 @@ def describe(run: Run, model, scene_name: str, target: int, trace, trials, tail:
     from pipeline.scenes.graph import distances_to
 
     scene = run.scenes[scene_name]
-    head = check_compatible(model, scene_name, scene.feature_dim)
+    field = PolicyField(model, check_compatible(model, scene_name, scene.feature_dim), scene.features(0))
     dist = distances_to(scene.graph, np.array([target]))[0]  # moves from each state to the target
-    cos = cosine_to(scene.features(0), target)
+    cos = cosines(scene.features(0))[target]  # -inf at the target itself
     order = np.argsort(-cos)
     rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))  # 0: the target itself
+    rank[order] = np.arange(1, len(order) + 1)  # 1: the most similar other view
     visits = tail_counts(trace, trials, tail, cap)
     total = sum(visits.values())
     lines = [f"### {scene_name} {target}: {len(trials)} failed trials, their last {tail:,} steps", ""]
@@ -86,17 +80,18 @@ def describe(run: Run, model, scene_name: str, target: int, trace, trials, tail:
               "|---|---|---|---|---|"]
     for s, c in sorted(visits.items(), key=lambda kv: -kv[1])[:8]:
         lines.append(f"| {s} | {dist[s]} | {cos[s]:.3f} | {rank[s]} | {100 * c / total:.1f} % |")
-    alikes = [int(s) for s in order[1: top + 1]]
+    alikes = [int(s) for s in order[:top]]
     lines += ["", f"its {top} most similar views: " + ", ".join(f"{s} (cos {cos[s]:.3f}, {dist[s]} moves)" for s in alikes),
               f"share of the tail on or one move from one of them: {100 * near_share(scene.graph, alikes, visits):.1f} %"]
-    emb = embedding_cosine(model, scene.features(0), target)
-    e_order = [int(s) for s in np.argsort(-emb) if s != target][:top]
+    emb = cosines(field.embedding)[target]
+    e_order = [int(s) for s in np.argsort(-emb)[:top]]
     lines += [f"its {top} nearest states in the network's own embedding of a target: "
               + ", ".join(f"{s} (cos {emb[s]:.3f}, view rank {rank[s]}, {dist[s]} moves)" for s in e_order),
               f"share of the tail on or one move from one of them: {100 * near_share(scene.graph, e_order, visits):.1f} %"]
-    split = run.splits[scene_name]
-    match, best = policy_match(model, head, scene.features(0), target, np.asarray(split.train_targets, np.int64))
-    best_t = int(np.asarray(split.train_targets)[best])
+    train = np.asarray(run.splits[scene_name].train_targets, np.int64)
+    match = overlaps(field, target, train)
+    best = int(np.argmax(match))
+    best_t = int(train[best])
     d_best = distances_to(scene.graph, np.array([best_t]))[0]
     near_best = ", ".join(f"{lo}-{hi}: {100 * sum(c for s, c in visits.items() if lo <= d_best[s] <= hi) / total:.1f} %"
                           for lo, hi in ((0, 2), (3, 5), (6, 10)))
@@ -115,20 +110,6 @@ def near_share(graph, states, visits) -> float:
     return sum(c for s, c in visits.items() if s in near) / sum(visits.values())
 
 
-def embedding_cosine(model, features, target: int):
-    """Cosine of every state's target embedding (the siamese layer on its view four times, as the
-    network embeds a target) with ``target``'s."""
-    import numpy as np
-    import torch
-
-    from pipeline.nav.model import HISTORY
-
-    with torch.no_grad():
-        h = torch.relu(model.siamese(torch.from_numpy(features).repeat(1, HISTORY))).numpy()
-    h = h / np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-12)
-    return h @ h[target]
-
-
 class PolicyField:
     """The policy of one scene head at every state (history: the state four times) for any target,
     from the network's own layers with the target-independent parts computed once (the same
@@ -142,6 +123,7 @@ class PolicyField:
         with torch.no_grad():
             f = torch.from_numpy(features)
             h = torch.relu(model.siamese(f.repeat(1, HISTORY)))  # a state's view four times: history and target alike
+            self.embedding = h.numpy()  # (N, H): how the network embeds each state as a target
             w, b = model.fusion.weight, model.fusion.bias
             half = h.shape[1]
             self.current = h @ w[:, :half].T + b  # (N, H): the history's half of the fusion layer
@@ -167,14 +149,6 @@ def overlaps(field: PolicyField, target: int, candidates):
     return np.array([float(torch.minimum(p, field(int(t))).sum(1).mean()) for t in candidates])
 
 
-def policy_match(model, head: int, features, target: int, candidates):
-    """:func:`overlaps` of ``target`` with every candidate; returns (overlaps, index of the largest)."""
-    import numpy as np
-
-    match = overlaps(PolicyField(model, head, features), target, candidates)
-    return match, int(np.argmax(match))
-
-
 def match_table(run: Run, model, success):
     """Every unseen target's best-matching training target (:func:`overlaps`), how far it is from
     the target, and the target's share of trials reached (``success``: (scene, target) -> share)."""
@@ -194,7 +168,7 @@ def match_table(run: Run, model, success):
             best = int(train[np.argmax(match)])
             rows.append({"scene": name, "target": int(g), "reached": f"{100 * success[(name, int(g))]:.0f} %",
                          "best-matching training target": best,
-                         "its moves from the target": int(distances_to(scene.graph, np.array([best]))[0][int(g)]),
+                         "its moves from the target": int(distances_to(scene.graph, np.array([int(g)]))[0][best]),
                          "overlap": f"{100 * match.max():.1f} %", "median overlap": f"{100 * np.median(match):.1f} %"})
     return pd.DataFrame(rows)
 

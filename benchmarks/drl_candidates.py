@@ -141,9 +141,8 @@ def critic_warmup(updates: int, stats: bool):
 
     def a2c_init(self, model, *args, **kw):
         init(self, model, *args, **kw)
-        value = [p for head in model.heads for p in head.value.parameters()]
-        state.update(opt=self.opt, value={id(p) for p in value},
-                     others=[p for p in model.parameters() if id(p) not in {id(v) for v in value}])
+        value = {id(p) for head in model.heads for p in head.value.parameters()}
+        state.update(opt=self.opt, value=value, others=[p for p in model.parameters() if id(p) not in value])
 
     return clip_gradients, optimizer_step, a2c_init
 
