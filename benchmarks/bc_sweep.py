@@ -56,6 +56,8 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "b1024-even": ("il1", ["train.bc.batch_size=1024"]),
     "il2-b1024-even": ("il2", ["train.bc.batch_size=1024"]),
     "il4-b1024": ("il2", ["train.bc.batch_size=1024", "train.samples_per_unit=6000000"]),
+    "b1024-h1024": ("il1", ["train.bc.batch_size=1024", "train.hidden=1024"]),
+    "il4-b512": ("il2", ["train.bc.batch_size=512", "train.samples_per_unit=6000000"]),
 }
 """name -> (schedule, overrides of the composed config)"""
 

@@ -24,7 +24,7 @@ imitation: IL 1 + DRL 1 ends at 58.8 % held-out BC accuracy from 86.3 % after it
   (decay 0.99: the first step divides by 0.1 |g|); with ``stats`` the other parameters' gradients
   feed those averages during the warm-up while their moves are undone.
 
-The reward is the study's throughout. ``il1_drl1-b1024-entropy0`` and ``-lr1e-4`` are no patches, only
+The reward is the study's throughout. ``il1_drl1-b1024-entropy0``, ``-lr1e-4`` and ``-lr3e-4`` are no patches, only
 overrides of existing keys (``train.drl.entropy_beta``, ``train.drl.lr``), run here for their monitor curves.
 
 Every variant is the coverage stage's rung of every state (``benchmarks/bc_sweep.py`` runs the stage
@@ -59,6 +59,7 @@ VARIANTS: dict[str, tuple[str, list[str], dict[str, float]]] = {
     "il1_drl1-b1024-critic200-stats": ("il1_drl1", ["train.bc.batch_size=1024"], {"critic": 200, "stats": True}),
     "il1_drl1-b1024-entropy0": ("il1_drl1", ["train.bc.batch_size=1024", "train.drl.entropy_beta=0"], {}),
     "il1_drl1-b1024-lr1e-4": ("il1_drl1", ["train.bc.batch_size=1024", "train.drl.lr=1e-4"], {}),
+    "il1_drl1-b1024-lr3e-4": ("il1_drl1", ["train.bc.batch_size=1024", "train.drl.lr=3e-4"], {}),
 }
 """name -> (schedule, overrides of the composed config, the patches: ``ramp``, the curriculum's ramp as a
 share of a phase's frames; ``critic``, the critic-only updates at the start of each DRL phase; ``stats``,
