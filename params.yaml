@@ -85,7 +85,7 @@ train:
       eps_inside_sqrt: false
       init_square_avg: 0.0
   bc:
-    batch_size: 4096
+    batch_size: 1024
     lr: 0.001
     anneal_lr: true
     forms:
@@ -100,7 +100,7 @@ train:
       eps_inside_sqrt: true
       init_square_avg: 1.0
   dagger:
-    batch_size: 4096
+    batch_size: 1024
     lr: 0.001
     anneal_lr: true
     forms:
@@ -177,6 +177,7 @@ schedules:
     - algorithm: drl
       budget:
         units: 1
+      lr: 0.0003
   dagger1:
     phases:
     - algorithm: dagger
@@ -446,6 +447,7 @@ train_plan:
       - algorithm: drl
         frames: 21504000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -502,6 +504,7 @@ train_plan:
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -513,7 +516,7 @@ train_plan:
           seed: 0
           max_train_targets: 20
         bc:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -539,6 +542,7 @@ train_plan:
       - algorithm: dagger
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -550,7 +554,7 @@ train_plan:
           seed: 0
           max_train_targets: 20
         dagger:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -587,9 +591,11 @@ train_plan:
       - algorithm: drl
         frames: 21504000
         seconds: null
+        lr: null
       - algorithm: drl
         frames: 21504000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -646,9 +652,11 @@ train_plan:
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -660,7 +668,7 @@ train_plan:
           seed: 0
           max_train_targets: 20
         bc:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -686,9 +694,11 @@ train_plan:
       - algorithm: drl
         frames: 21504000
         seconds: null
+        lr: null
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -730,7 +740,7 @@ train_plan:
             eps_inside_sqrt: false
             init_square_avg: 0.0
         bc:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -756,9 +766,11 @@ train_plan:
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       - algorithm: drl
         frames: 21504000
         seconds: null
+        lr: 0.0003
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -800,7 +812,7 @@ train_plan:
             eps_inside_sqrt: false
             init_square_avg: 0.0
         bc:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -826,9 +838,11 @@ train_plan:
       - algorithm: dagger
         frames: 3000000
         seconds: null
+        lr: null
       - algorithm: dagger
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -840,7 +854,7 @@ train_plan:
           seed: 0
           max_train_targets: 20
         dagger:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -877,9 +891,11 @@ train_plan:
       - algorithm: bc
         frames: 3000000
         seconds: null
+        lr: null
       - algorithm: dagger
         frames: 3000000
         seconds: null
+        lr: null
       train:
         hidden: 512
         matmul_dtype: bfloat16
@@ -891,7 +907,7 @@ train_plan:
           seed: 0
           max_train_targets: 20
         bc:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:
@@ -906,7 +922,7 @@ train_plan:
             eps_inside_sqrt: true
             init_square_avg: 1.0
         dagger:
-          batch_size: 4096
+          batch_size: 1024
           lr: 0.001
           anneal_lr: true
           forms:

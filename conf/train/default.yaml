@@ -64,7 +64,11 @@ drl:
   # (square average initialised to 1, eps 0.1 inside the root) does
   rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 1.0e-5, eps_inside_sqrt: false, init_square_avg: 0.0}
 bc:
-  batch_size: 4096                    # one scene per minibatch; 22k samples/s against 11k at 1024 (2 AVX2 cores), but at every state 1024 learns more per second (benchmarks/bc_sweep.md)
+  # One scene per minibatch. At every training state the minibatch decides, not the samples: 1024
+  # against 4096, the same 3M samples (4x the steps, 2x the seconds: 11k samples/s against 22k on 2
+  # AVX2 cores), IL 1 reached 93.4 / 97.9 % of the unseen-target trials against 82.9 / 91.6 %, SPL
+  # 0.285 / 0.311 against 0.063 / 0.091 (seeds 0 / 1; benchmarks/bc_sweep.md)
+  batch_size: 1024
   lr: 1.0e-3
   anneal_lr: true
   forms: [current, path]              # Kim's two history forms, both
@@ -72,7 +76,7 @@ bc:
   optimizer: adam                     # adam | rmsprop (the DRL optimizer above)
   rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 0.1, eps_inside_sqrt: true, init_square_avg: 1.0}
 dagger:                               # DAgger (pipeline/nav/algorithms/dagger.py): BC's settings, plus the rounds of rollouts
-  batch_size: 4096
+  batch_size: 1024                    # as BC's: DAgger 1 86.3 % and SPL 0.286 against 81.3 % and 0.059 at 4096 (seed 0)
   lr: 1.0e-3
   anneal_lr: true
   forms: [current, path]              # of the BC dataset that seeds the aggregate

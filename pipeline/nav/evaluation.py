@@ -318,6 +318,46 @@ def episodes_for(split: Split) -> tuple[np.ndarray, np.ndarray]:
 
 
 
+@dataclass(frozen=True)
+class Trials:
+    """One policy's trials on one scene's unseen targets: the episodes, and for each the shortest
+    path from its start to its target and the distance left at its end (steps, turns included)."""
+
+    batch: EpisodeBatch
+    shortest: np.ndarray
+    final_distance: np.ndarray
+
+
+def unseen_trials(policy: SiameseActorCritic | str, scene: Scene, split: Split, *, schedule: str, seed: int,
+                  eval_seed: int, max_steps: int, head: int | None = None) -> Trials:
+    """The study's evaluation on one scene: every unseen target of ``split`` from each of its starts,
+    ``policy`` a trained model or a name of :data:`REFERENCE_POLICIES`. The generator is drawn from
+    (``eval_seed``, ``schedule``, ``seed``, the scene's name), so every stage that scores a schedule
+    of a seed on a split (evaluate, coverage, the probes in benchmarks/) scores the same trials.
+    ``head``: the model's head for the scene (None: checked and looked up by the scene's name)."""
+    from pipeline.common.seeding import derive_seed
+    from pipeline.scenes.graph import distances_to
+
+    targets, starts = episodes_for(split)
+    uniq, inv = np.unique(targets, return_inverse=True)
+    dist = distances_to(scene.graph, uniq)
+    shortest = dist[inv, starts]
+    gen = torch.Generator().manual_seed(derive_seed(eval_seed, schedule, seed, scene.name))
+    if isinstance(policy, str):
+        if policy == "random":
+            batch = random_walk_episodes(scene.graph, targets, starts, max_steps, gen)
+        elif policy == "oracle":
+            batch = oracle_episodes(targets, starts, shortest)
+        else:
+            raise ValueError(f"policy {policy!r}: not a model and not one of {', '.join(REFERENCE_POLICIES)}")
+    else:
+        if head is None:
+            head = check_compatible(policy, scene.name, scene.feature_dim)
+        batch = run_episodes(policy, head, scene.features(0), scene.graph, targets, starts,
+                             max_steps=max_steps, generator=gen)
+    return Trials(batch, shortest, dist[inv, batch.final_state])
+
+
 def load_scenes(names: Sequence[str], scene_dir: Path, split_dir: Path) -> list[tuple[Scene, Split]]:
     import json
 

@@ -445,7 +445,8 @@ def render_index(params, facts, phases, ev, t1_md, abs_md, claims, gen_md, has_g
         spec = get(params, f"schedules.{sched}")
         ph = phases[phases.schedule == sched] if len(phases) else phases
         walls = ph.groupby("phase")["wall_seconds"].mean().round(1).tolist() if len(ph) and "wall_seconds" in ph else []
-        desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" for p in spec["phases"])
+        desc = " -> ".join(f"{p['algorithm']} {_budget(p)}" + (f" at lr {p['lr']:g}" if p.get("lr") is not None else "")
+                           for p in spec["phases"])
         lines.append(f"| {label(sched)} | {desc} | {walls} | {_phase_ends(ph)} |")
     cap = get(params, "train.monitor.max_steps")
     lines += ["", "End of each phase, measured by the training monitor on fixed episodes and samples: `len/sp` is "

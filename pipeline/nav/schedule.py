@@ -4,12 +4,15 @@ A schedule (``params.yaml`` key ``schedules.<name>``)::
 
     phases:
       - {algorithm: il, budget: {units: 1}}      # 'bc' and 'il' are the same algorithm
-      - {algorithm: drl, budget: {frames: 200000}}
+      - {algorithm: drl, budget: {frames: 200000}, lr: 3.0e-4}   # lr: optional, this phase's own
     scenes: [bathroom_02, ...]                    # optional; default: every scene of scenes.names
 
 A budget is exactly one of ``frames`` (DRL: environment steps; BC: training samples),
 ``units`` (a DRL unit is ``train.frames_per_unit`` frames, an IL unit ``train.samples_per_unit``
 samples; the study's units were one hour of each) or ``seconds`` (wall time; not deterministic).
+A phase's ``lr``, when given, replaces its algorithm's ``train.<section>.lr`` for that phase only
+(annealed the same way): a DRL phase that continues an imitation needs a smaller step than DRL
+from scratch, or it rewrites the imitation within a hundred updates (benchmarks/drl_sweep.md).
 Everything is checked, with the valid options named, before training starts.
 """
 
@@ -36,9 +39,11 @@ class Phase:
     algorithm: str  # a key of pipeline.nav.algorithms.registry.ALGORITHMS
     frames: int | None  # budget in frames, or None when budgeted in seconds
     seconds: float | None
+    lr: float | None = None  # this phase's learning rate; None: its algorithm's section's lr
 
     def describe(self) -> str:
-        return f"{self.algorithm} {self.frames} frames" if self.frames is not None else f"{self.algorithm} {self.seconds} s"
+        budget = f"{self.frames} frames" if self.frames is not None else f"{self.seconds} s"
+        return f"{self.algorithm} {budget}" + (f" at lr {self.lr:g}" if self.lr is not None else "")
 
 
 @dataclass(frozen=True)
@@ -64,7 +69,7 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
         at = f"{where}.phases[{i}]"
         if not isinstance(ph, Mapping):
             raise ConfigError(f"{at}: expected a mapping {{algorithm, budget}}, got {ph!r}")
-        reject_unknown_keys(ph, ("algorithm", "budget"), where=at)
+        reject_unknown_keys(ph, ("algorithm", "budget", "lr"), where=at)
         algo = ph.get("algorithm")
         algorithm = canonical(algo) if isinstance(algo, str) else None
         if algorithm is None:
@@ -82,14 +87,18 @@ def parse_schedule(name: str, cfg: Any, *, frames_per_unit: int, all_scenes: Seq
         value = budget[kind]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
             raise ConfigError(f"{at}.budget.{kind}: must be a finite positive number, got {value!r}")
+        lr = ph.get("lr")
+        if lr is not None and (isinstance(lr, bool) or not isinstance(lr, (int, float)) or not 0 < lr < float("inf")):
+            raise ConfigError(f"{at}.lr: must be a finite positive number or absent (the algorithm's own lr), got {lr!r}")
+        lr = None if lr is None else float(lr)
         if kind == "seconds":
-            phases.append(Phase(algorithm, None, float(value)))
+            phases.append(Phase(algorithm, None, float(value), lr))
         else:
             per_unit = samples_per_unit if ALGORITHMS[algorithm].unit == "samples" and samples_per_unit else frames_per_unit
             frames = int(round(value * per_unit)) if kind == "units" else int(value)
             if frames <= 0:
                 raise ConfigError(f"{at}.budget.{kind}: {value} is less than one frame")
-            phases.append(Phase(algorithm, frames, None))
+            phases.append(Phase(algorithm, frames, None, lr))
     scenes = cfg.get("scenes") or list(all_scenes)
     if isinstance(scenes, str):
         scenes = [scenes]

@@ -295,7 +295,8 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
         algo = ALGORITHMS[phase.algorithm]
         trainer: Trainer = algo.make(model, scenes, bc_data, cfg, gen, rng)
         algo_cfg = getattr(cfg, algo.config)
-        lr0, anneal = algo_cfg.lr, algo_cfg.anneal_lr
+        lr0 = phase.lr if phase.lr is not None else algo_cfg.lr
+        anneal = algo_cfg.anneal_lr
         frames = updates = 0
         seconds_before = 0.0
         buf: list[dict[str, Any]] = []
@@ -375,7 +376,7 @@ def run_schedule(schedule: Schedule, scenes: SceneSet, bc_data: Sequence[BCDatas
                 ("heldout_accuracy", "bc_heldout/accuracy")) if key in q})
         seconds_done += elapsed()
         phase_records.append({"phase": pi, "algorithm": phase.algorithm, "budget_frames": phase.frames,
-                              "budget_seconds": phase.seconds, "frames": frames, "updates": updates,
+                              "budget_seconds": phase.seconds, "lr": lr0, "frames": frames, "updates": updates,
                               "wall_seconds": round(elapsed(), 3), "end_frames": global_frames,
                               "resumed": resumed, **final})
         if resume_path is not None:

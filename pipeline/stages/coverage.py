@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import torch
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
@@ -36,7 +35,7 @@ from pipeline.nav.algorithms.bc import optimal_action_rate
 from pipeline.nav.coverage import (NAME, check_coverage, nearest_training_target, parse_rung, rung_dir, rung_label,
                                    rung_split)
 from pipeline.nav.datasets import build_bc_dataset
-from pipeline.nav.evaluation import check_compatible, episodes_for, run_episodes
+from pipeline.nav.evaluation import unseen_trials
 from pipeline.nav.inputs import load_scene_set
 from pipeline.nav.model import save_model
 from pipeline.nav.schedule import parse_schedule, train_config
@@ -44,7 +43,6 @@ from pipeline.nav.splits import Split
 from pipeline.nav.train import run_schedule
 from pipeline.scenes.contract import read_scene
 from pipeline.scenes.experts import read_table
-from pipeline.scenes.graph import distances_to
 
 
 def run(seed: int, rung_arg: str, schedule_name: str, params: dict[str, Any], *, root: Path = Path(".")) -> dict[str, Any]:
@@ -93,18 +91,14 @@ def run(seed: int, rung_arg: str, schedule_name: str, params: dict[str, Any], *,
         frames, heldout = [], {}
         for i, n in enumerate(names):
             scene, split = scenes[n], splits[n]
-            head = check_compatible(model, n, scene.feature_dim)
-            targets, starts = episodes_for(split)
-            uniq, inv = np.unique(targets, return_inverse=True)
-            dist = distances_to(scene.graph, uniq)
-            # the evaluate stage's generator, so a rung equal to the split's own trains and scores the same trials
-            gen = torch.Generator().manual_seed(derive_seed(int(ecfg["seed"]), schedule_name, seed, n))
-            batch = run_episodes(model, head, scene.features(0), scene.graph, targets, starts,
-                                 max_steps=int(ecfg["max_steps"]), generator=gen)
+            # the evaluate stage's trials, so a rung equal to the split's own trains and scores the same ones
+            trials = unseen_trials(model, scene, split, schedule=schedule_name, seed=seed, eval_seed=int(ecfg["seed"]),
+                                   max_steps=int(ecfg["max_steps"]))
+            batch = trials.batch
             near = nearest_training_target(scene.graph, split)
             frames.append(pd.DataFrame({
                 "schedule": schedule_name, "seed": int(seed), "rung": rung_label(rung), "scene": n, "target": batch.target,
-                "start": batch.start, "steps": batch.steps, "success": batch.success, "shortest": dist[inv, starts],
+                "start": batch.start, "steps": batch.steps, "success": batch.success, "shortest": trials.shortest,
                 "nearest": [near[int(t)] for t in batch.target], "train_targets": len(split.train_targets)}))
             held = build_bc_dataset(n, scene.graph, tables[n].targets, tables[n].distance, tables[n].optimal_actions,
                                     np.asarray(split.eval_targets, np.int64),

@@ -17,24 +17,13 @@ import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import numpy as np
 import pandas as pd
-import torch
 
 from pipeline.common.cli import cli, set_threads
 from pipeline.common.io import atomic_path, write_json
 from pipeline.common.layout import SCENES, evaluation_dir, model_dir, split_dir
 from pipeline.common.params import get, load_params
-from pipeline.common.seeding import derive_seed
-from pipeline.nav.evaluation import (
-    REFERENCE_POLICIES,
-    check_compatible,
-    episodes_for,
-    load_scenes,
-    oracle_episodes,
-    random_walk_episodes,
-    run_episodes,
-)
+from pipeline.nav.evaluation import REFERENCE_POLICIES, check_compatible, load_scenes, unseen_trials
 from pipeline.nav.splits import Split
 from pipeline.scenes.contract import Scene
 
@@ -42,9 +31,7 @@ from pipeline.scenes.contract import Scene
 def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, model_path: Path | None,
         max_steps: int, eval_seed: int, progress: bool = False) -> pd.DataFrame:
     """Per-episode records of one model (or reference policy) on every scene's unseen targets."""
-    from pipeline.scenes.graph import distances_to
-
-    model = None
+    model, heads = None, {}
     if schedule not in REFERENCE_POLICIES:
         from pipeline.nav.model import load_model
 
@@ -60,21 +47,13 @@ def run(schedule: str, seed: int, scenes: Sequence[tuple[Scene, Split]], *, mode
 
         it = bar(scenes, desc=f"evaluate {schedule} seed {seed}", unit="scene")
     for scene, split in it:
-        targets, starts = episodes_for(split)
-        uniq, inv = np.unique(targets, return_inverse=True)
-        dist = distances_to(scene.graph, uniq)
-        gen = torch.Generator().manual_seed(derive_seed(eval_seed, schedule, seed, scene.name))
-        if schedule == "random":
-            batch = random_walk_episodes(scene.graph, targets, starts, max_steps, gen)
-        elif schedule == "oracle":
-            batch = oracle_episodes(targets, starts, dist[inv, starts])
-        else:
-            batch = run_episodes(model, heads[scene.name], scene.features(0), scene.graph, targets, starts,
-                                 max_steps=max_steps, generator=gen)
+        trials = unseen_trials(model if model is not None else schedule, scene, split, schedule=schedule, seed=seed,
+                               eval_seed=eval_seed, max_steps=max_steps, head=heads.get(scene.name))
+        batch = trials.batch
         frames.append(pd.DataFrame({
             "schedule": schedule, "seed": int(seed), "scene": scene.name, "target": batch.target,
             "start": batch.start, "steps": batch.steps, "success": batch.success,
-            "shortest": dist[inv, starts], "final_distance": dist[inv, batch.final_state],
+            "shortest": trials.shortest, "final_distance": trials.final_distance,
         }))
     return pd.concat(frames, ignore_index=True)
 

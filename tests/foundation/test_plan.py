@@ -50,7 +50,9 @@ def test_the_plan_lists_each_stage_and_the_end_state_it_continues():
     scratch = compose(["train.prefixes=[il1]"])["train_plan"]["train"]["drl1-0"]
     assert scratch["start"] is None and scratch["start_file"] == "data/params_checked"
     il1 = plan["settings"]["il1"]
-    assert il1["phases"] == [{"algorithm": "bc", "frames": 3_000_000, "seconds": None}]
+    assert il1["phases"] == [{"algorithm": "bc", "frames": 3_000_000, "seconds": None, "lr": None}]
+    # a phase's own lr is part of its schedule's settings (IL 1 + DRL 1's DRL phase steps at 3e-4)
+    assert [p["lr"] for p in plan["settings"]["il1_drl1"]["phases"]] == [None, 3e-4]
     assert set(il1["train"]) == {"hidden", "matmul_dtype", "log_every_updates", "monitor", "bc"}
 
 

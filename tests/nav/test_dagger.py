@@ -119,6 +119,18 @@ def test_killed_dagger_phase_resumes_to_the_same_weights(tmp_path):
     assert masked(done.phases) == masked(full.phases) and done.phases[-1]["frames"] == full.phases[-1]["frames"]
 
 
+def test_the_training_log_carries_dagger_rounds_mixing_and_aggregate_size():
+    _, ss, data = setup()
+    s = parse_schedule("x", {"phases": [{"algorithm": "dagger", "budget": {"frames": 2560}}]},
+                       frames_per_unit=40000, all_scenes=["grid"])
+    rows = run_schedule(s, ss, data, cfg(), seed=1).history
+    assert rows and all(k in rows[-1] for k in ("dataset_size", "round"))
+    sizes = [r["dataset_size"] for r in rows]
+    assert sizes == sorted(sizes) and sizes[-1] > sizes[0]  # the aggregate only grows, round by round
+    betas = [r["beta"] for r in rows if "beta" in r]
+    assert betas and betas[0] == 1.0 and min(betas) < 1.0  # round 0 follows the expert, then beta decays
+
+
 @pytest.mark.parametrize("bad,needle", [({"rollout_steps": 0}, "train.dagger.rollout_steps: 0"),
                                         ({"beta0": 1.5}, "must lie in \\[0, 1\\]")])
 def test_bad_dagger_settings_are_named(bad, needle):

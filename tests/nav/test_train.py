@@ -48,6 +48,9 @@ def same(a, b):
     ([{"algorithm": "drl", "budget": {"frames": -5}}], "must be a finite positive number"),
     ([{"algorithm": "bc", "budget": {"hours": 1}}], "exactly one of frames, units, seconds"),
     ([], "non-empty list"),
+    ([{"algorithm": "drl", "budget": {"units": 1}, "lr": 0}], "].lr: must be a finite positive number or absent"),
+    ([{"algorithm": "drl", "budget": {"units": 1}, "lr": "3e-4"}], "].lr: must be a finite positive number"),
+    ([{"algorithm": "drl", "budget": {"units": 1}, "rate": 1e-3}], "unknown key 'rate'"),
 ])
 def test_bad_phases_fail_with_valid_options(phases, needle):
     with pytest.raises(ConfigError, match=needle.replace("(", r"\(")):
@@ -87,6 +90,22 @@ def test_same_seed_same_weights_other_seed_differs():
     assert 100 <= bc_frames < 116 and drl_frames == 200  # BC: batches of <= 16 samples; DRL: 5 x (8 agents x 5)
     drl = [r for r in a.history if r["algorithm"] == "drl"]
     assert drl and drl[-1]["frames"] == bc_frames + 200 and drl[-1]["lr"] < drl[0]["lr"]
+
+
+def test_a_phase_lr_replaces_its_algorithms_lr_in_that_phase_only():
+    ss, data = tiny_setup()
+    cfg = tiny_cfg()
+    phases = [{"algorithm": "bc", "budget": {"frames": 64}}, {"algorithm": "drl", "budget": {"frames": 80}, "lr": 3e-4},
+              {"algorithm": "drl", "budget": {"frames": 80}}]
+    s = sched(phases)
+    assert [p.lr for p in s.phases] == [None, 3e-4, None] and s.phases[1].describe() == "drl 80 frames at lr 0.0003"
+    r = run_schedule(s, ss, data, cfg, seed=2)
+    assert [p["lr"] for p in r.phases] == [cfg.bc.lr, 3e-4, cfg.drl.lr]
+    lrs = {(row["phase"], row["lr"]) for row in r.history}
+    assert (1, 3e-4) in lrs and (2, cfg.drl.lr) in lrs and not any(lr == 3e-4 for ph, lr in lrs if ph != 1)
+    # the weights differ from the same schedule at the section's lr, so the lr reached the optimiser
+    plain = run_schedule(sched([phases[0], {"algorithm": "drl", "budget": {"frames": 80}}, phases[2]]), ss, data, cfg, seed=2)
+    assert not same(weights(r.model), weights(plain.model))
 
 
 def test_il_then_drl_starts_from_il_weights():

@@ -36,7 +36,7 @@ from pipeline.scenes.graph import unpack_mask
 class BCConfig:
     RANGES: ClassVar[dict[str, str]] = {"batch_size": ">=1", "lr": ">0", "grad_clip_norm": ">=0"}
     """the range of each number (:func:`pipeline.common.params.check_range`)"""
-    batch_size: int = 4096
+    batch_size: int = 1024
     """samples per minibatch (one scene per minibatch)"""
     lr: float = 1e-3
     """initial learning rate"""

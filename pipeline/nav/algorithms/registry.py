@@ -100,7 +100,7 @@ ALGORITHMS: dict[str, Algorithm] = {
                      reads=("env",)),
     "bc": Algorithm(label="IL (BC)", colour="tab:orange", unit="samples", episodes=False, config="bc", make=_bc),
     "dagger": Algorithm(label="IL (DAgger)", colour="tab:green", unit="samples", episodes=False, config="dagger",
-                        make=_dagger),
+                        make=_dagger, logged=("beta", "expert_share", "dataset_size", "round")),
     "gail": Algorithm(label="GAIL", colour="tab:purple", unit="frames", episodes=True, config="gail", make=_gail,
                       logged=("d_loss", "d_expert", "d_policy", "gail_reward"), reads=("drl", "env")),
 }
