@@ -1,9 +1,9 @@
 # Training of the navigation network (pipeline.nav); every key is documented where declared
 # (pipeline/nav/schedule.py TrainConfig, a2c.py A2CConfig/RMSPropConfig, bc.py BCConfig, env.py EnvConfig).
 # train@<schedule>-<seed> for each. Two seeds by default, the fewest that can decide a claim (one
-# decides none): on 2 cores a seed's 9 schedules train in 60-63 min in float32 (an AMD EPYC,
-# 2026-12-22; a seed's stages take about 90 min in all), about 25 with bfloat16 units;
-# `train.seeds=[0]` for the 90-minute run, `[0,1,2,3,4]` for tighter intervals.
+# decides none): on 2 cores a seed's stages take about 2 hours in float32 (an AMD EPYC, 2026-12-25:
+# DRL units 963-1,009 s, IL units 245-354 s, DAgger units 438-588 s at minibatches of 1,024);
+# `train.seeds=[0]` for the 2-hour run, `[0,1,2,3,4]` for tighter intervals.
 seeds: [0, 1]
 schedule_names: ${oc.dict.keys:schedules}   # the schedules to train: every key of `schedules` (a list to train fewer)
 # Schedules that begin others: each is trained once per seed (stage train_prefix), and every
@@ -76,7 +76,7 @@ bc:
   optimizer: adam                     # adam | rmsprop (the DRL optimizer above)
   rmsprop: {decay: 0.99, momentum: 0.0, epsilon: 0.1, eps_inside_sqrt: true, init_square_avg: 1.0}
 dagger:                               # DAgger (pipeline/nav/algorithms/dagger.py): BC's settings, plus the rounds of rollouts
-  batch_size: 1024                    # as BC's: DAgger 1 86.3 % and SPL 0.286 against 81.3 % and 0.059 at 4096 (seed 0)
+  batch_size: 1024                    # as BC's; against 4096 (2026-12-25, seeds 0 / 1): DAgger 1 gains (86.3 / 91.9 % against 81.3 / 87.1 %), DAgger 2 loses (83.9 / 90.6 % against 91.3 / 96.2 %): README
   lr: 1.0e-3
   anneal_lr: true
   forms: [current, path]              # of the BC dataset that seeds the aggregate
