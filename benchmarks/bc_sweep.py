@@ -18,7 +18,8 @@ expert's actions on samples of the unseen targets), training seconds. Variants r
 another, so their seconds are comparable on one machine; nothing else should run beside it.
 
 The ``-even`` variants train with :func:`even_scene_round` as BC's minibatch plan (every scene the
-same number of optimiser steps), a candidate plan measured here (it did not earn a place in BC).
+same number of optimiser steps), a candidate plan measured here (it did not earn a place in BC). The ``-loc`` variants add
+:func:`localising_bc`'s place read-out to BC's loss (measured here; not adopted either).
 ``benchmarks/temper_probe.py`` re-scores any variant's network (tempered policy, training targets).
 
 Not a test. The numbers it gave: ``benchmarks/bc_sweep.md``.
@@ -58,6 +59,10 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "il4-b1024": ("il2", ["train.bc.batch_size=1024", "train.samples_per_unit=6000000"]),
     "b1024-h1024": ("il1", ["train.bc.batch_size=1024", "train.hidden=1024"]),
     "il4-b512": ("il2", ["train.bc.batch_size=512", "train.samples_per_unit=6000000"]),
+    "b1024-loc1": ("il1", ["train.bc.batch_size=1024"]),
+    "b1024-loc01": ("il1", ["train.bc.batch_size=1024"]),
+    "il2-b1024-loc1": ("il2", ["train.bc.batch_size=1024"]),
+    "il2-b1024-loc01": ("il2", ["train.bc.batch_size=1024"]),
 }
 """name -> (schedule, overrides of the composed config)"""
 
@@ -65,6 +70,94 @@ EVEN_SCENES = {"b1024-even", "il2-b1024-even"}
 """variants trained with :func:`even_scene_round` in place of BC's epoch plan: a candidate tried here
 rather than in ``pipeline/nav/algorithms/bc.py`` (that file is code every committed training stage
 depends on); measured on two splits, it did not earn a place there (``bc_sweep.md``)"""
+
+
+LOCALISE = {"b1024-loc1": 1.0, "b1024-loc01": 0.1, "il2-b1024-loc1": 1.0, "il2-b1024-loc01": 0.1}
+"""variants trained with :func:`localising_bc`: BC's loss plus this weight times a localisation
+loss on the siamese embedding of the views the agent stands in (a candidate tried here, as
+``even_scene_round``)"""
+
+
+def localising_bc(weight: float) -> None:
+    """Give BC an auxiliary localisation loss (patches :class:`~pipeline.nav.algorithms.bc.BC`).
+
+    The siamese layer embeds a target view g as ``relu(sum_k W_k f_g + b)``, which is exactly its
+    embedding of the history "standing at g" (the current form's history, g four times). Each
+    minibatch's current states (the newest frame of every history) that are *training* targets are
+    embedded that way, and a per-scene linear layer reads from the embedding the state's place:
+    its location, centred and divided by the scene's spread, and its heading as (cos, sin); the
+    loss is the mean squared error of those 4 numbers, times ``weight``, added to BC's. The
+    evaluation targets' views get no label (they are masked out, though the BC samples show them
+    as observations), so nothing is learnt of their places but what carries over from the views
+    around them. The idea: an unseen target 1 step from a training target looks unlike it (a
+    turn is a new picture), so the policy walks to the look-alike instead; if the target's
+    embedding carries where the view was taken, the target is nearer its place's training targets
+    in what the fusion layer reads. The localisation heads train with BC's optimiser; they are
+    not saved with the model (the policy never reads them)."""
+    import torch
+    from torch import nn
+
+    from pipeline.common.layout import scene_file
+    from pipeline.nav.algorithms import bc as bcmod
+    from pipeline.nav.model import uniform_linear
+    from pipeline.nav.optim import make_optimizer, optimizer_step
+    from pipeline.scenes.contract import read_scene
+
+    base_init = bcmod.BC.__init__
+
+    def __init__(self, model, scenes, data, cfg, rng) -> None:
+        base_init(self, model, scenes, data, cfg, rng)
+        places, labelled = [], []
+        for nav in scenes.scenes:
+            sc = read_scene(scene_file(nav.name, ROOT), load_observation=False, check_distances=False)
+            loc = sc.location.astype(np.float64)
+            loc = (loc - loc.mean(0)) / max(float(loc.std()), 1e-6)
+            theta = np.deg2rad(sc.rotation.astype(np.float64))
+            places.append(np.column_stack([loc, np.cos(theta), np.sin(theta)]))
+            mask = np.zeros(sc.num_states, bool)
+            mask[nav.train_targets] = True
+            labelled.append(mask)
+        self.place = torch.from_numpy(np.concatenate(places)).float()
+        self.labelled = torch.from_numpy(np.concatenate(labelled))
+        with torch.random.fork_rng(devices=[]):  # BC's own generator draws nothing for the new heads
+            torch.manual_seed(20261225)
+            self.loc_heads = nn.ModuleList(uniform_linear(model.hidden, 4) for _ in scenes.names)
+        self.loc_params = [*model.parameters(), *self.loc_heads.parameters()]
+        self.opt = make_optimizer(self.loc_params, cfg.optimizer, cfg.rmsprop, 1e-8, "train.bc")
+        self.aux_log = []
+
+    def update(self, lr: float) -> dict:
+        if self.pos >= len(self.plan):
+            self._new_epoch()
+        scene, start, stop = (int(x) for x in self.plan[self.pos])
+        self.pos += 1
+        idx = torch.from_numpy(self.perms[scene][start:stop])
+        hist, tgt, opt = self.hist[scene][idx], self.target[scene][idx], self.optimal[scene][idx]
+        m = self.model
+        here = torch.unique(hist[:, -1])
+        here = here[self.labelled[here]]
+        with m.precision():
+            logits, _ = m.heads[scene](m.trunk_sparse(self.scenes.features, hist, tgt))
+            w = m.siamese.weight.view(m.hidden, -1, m.feature_dim).sum(1)
+            g = torch.relu(self.scenes.features.index_select(0, here) @ w.t() + m.siamese.bias)
+            pred = self.loc_heads[scene](g)
+        logits = logits.float()
+        bc_loss = bcmod.optimal_set_loss(logits, opt)
+        aux = torch.nn.functional.mse_loss(pred.float(), self.place[here])
+        loss = bc_loss + weight * aux
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.cfg.grad_clip_norm > 0:
+            torch.nn.utils.clip_grad_norm_(self.loc_params, self.cfg.grad_clip_norm)
+        optimizer_step(self.opt, lr)
+        self.aux_log.append(float(aux.detach()))
+        if len(self.aux_log) == 250:
+            print(f"localisation loss, mean of 250 updates: {np.mean(self.aux_log):.4f}", file=sys.stderr, flush=True)
+            self.aux_log = []
+        acc = float(opt.gather(1, logits.argmax(1, keepdim=True)).float().mean())
+        return {"frames": stop - start, "loss": float(bc_loss.detach()), "accuracy": acc, "lr": lr, "epoch": self.epoch}
+
+    bcmod.BC.__init__, bcmod.BC.update = __init__, update
 
 
 def even_scene_round(self) -> None:
@@ -121,6 +214,8 @@ def run_stage(dest: Path, schedule: str, overrides: list[str], seed: int, runner
 def run_variant(name: str, seed: int, out: Path) -> None:
     schedule, overrides = VARIANTS[name]
     runner = [str(Path(__file__).resolve()), "--stage-even-scenes"] if name in EVEN_SCENES else None
+    if name in LOCALISE:
+        runner = [str(Path(__file__).resolve()), "--stage-localise", str(LOCALISE[name])]
     run_stage(out / name, schedule, overrides, seed, runner)
 
 
@@ -157,6 +252,8 @@ def table(out: Path, names: list[str]) -> str:
             continue
         row = summary_row(out / name)
         overrides = (" ".join(VARIANTS[name][1]) or "(default)") + (", every scene the same steps" if name in EVEN_SCENES else "")
+        if name in LOCALISE:
+            overrides += f", localisation loss x {LOCALISE[name]}"
         rows.append({"variant": name, "schedule": row.pop("schedule"), "overrides": overrides, **row})
     return pd.DataFrame(rows).to_markdown(index=False)
 
@@ -185,6 +282,11 @@ def main(argv: list[str] | None = None) -> int:
 
         BC._new_epoch = even_scene_round
         return coverage.main(argv[1:])
+    if argv[:1] == ["--stage-localise"]:  # the coverage stage, with localising_bc's loss added to BC's
+        import pipeline.stages.coverage as coverage
+
+        localising_bc(float(argv[1]))
+        return coverage.main(argv[2:])
     args, names = sweep_args(__doc__, VARIANTS, argv)
     if not args.table:
         for name in names:
