@@ -63,6 +63,9 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "b1024-loc01": ("il1", ["train.bc.batch_size=1024"]),
     "il2-b1024-loc1": ("il2", ["train.bc.batch_size=1024"]),
     "il2-b1024-loc01": ("il2", ["train.bc.batch_size=1024"]),
+    "drl1-u03": ("drl1", ["train.frames_per_unit=6451200"]),
+    "il1_drl1-u03": ("il1_drl1", ["train.frames_per_unit=6451200"]),
+    "il1_drl1-u06": ("il1_drl1", ["train.frames_per_unit=12902400"]),
 }
 """name -> (schedule, overrides of the composed config)"""
 
