@@ -216,9 +216,13 @@ def run_stage(dest: Path, schedule: str, overrides: list[str], seed: int, runner
 
 def run_variant(name: str, seed: int, out: Path) -> None:
     schedule, overrides = VARIANTS[name]
-    runner = [str(Path(__file__).resolve()), "--stage-even-scenes"] if name in EVEN_SCENES else None
-    if name in LOCALISE:
-        runner = [str(Path(__file__).resolve()), "--stage-localise", str(LOCALISE[name])]
+    here = str(Path(__file__).resolve())
+    if name in EVEN_SCENES:
+        runner = [here, "--stage-even-scenes"]
+    elif name in LOCALISE:
+        runner = [here, "--stage-localise", str(LOCALISE[name])]
+    else:
+        runner = None  # the coverage stage as it is
     run_stage(out / name, schedule, overrides, seed, runner)
 
 
