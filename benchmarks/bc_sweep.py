@@ -18,9 +18,11 @@ expert's actions on samples of the unseen targets), training seconds. Variants r
 another, so their seconds are comparable on one machine; nothing else should run beside it.
 
 The ``-even`` variants train with :func:`even_scene_round` as BC's minibatch plan (every scene the
-same number of optimiser steps), a candidate plan measured here (it did not earn a place in BC). The ``-loc`` variants add
-:func:`localising_bc`'s place read-out to BC's loss (measured here; not adopted either).
-``benchmarks/temper_probe.py`` re-scores any variant's network (tempered policy, training targets).
+same number of optimiser steps), a candidate plan measured here (it did not earn a place in BC). The ``-loc``,
+``-locall``, ``-nbr`` and ``-step`` variants add one of :func:`auxiliary_bc`'s losses on the target embedding
+to BC's (:data:`AUXILIARY`; measured here, none adopted).
+``benchmarks/temper_probe.py`` re-scores any variant's network (tempered policy, training targets);
+``benchmarks/place_probe.py`` reads where it puts each unseen target.
 
 Not a test. The numbers it gave: ``benchmarks/bc_sweep.md``.
 """
@@ -63,6 +65,16 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "b1024-loc01": ("il1", ["train.bc.batch_size=1024"]),
     "il2-b1024-loc1": ("il2", ["train.bc.batch_size=1024"]),
     "il2-b1024-loc01": ("il2", ["train.bc.batch_size=1024"]),
+    "b1024-locall1": ("il1", ["train.bc.batch_size=1024"]),
+    "b1024-locall01": ("il1", ["train.bc.batch_size=1024"]),
+    "il2-b1024-locall1": ("il2", ["train.bc.batch_size=1024"]),
+    "b1024-nbr01": ("il1", ["train.bc.batch_size=1024"]),
+    "b1024-nbr1": ("il1", ["train.bc.batch_size=1024"]),
+    "il2-b1024-nbr1": ("il2", ["train.bc.batch_size=1024"]),
+    "il2-b1024-nbr01": ("il2", ["train.bc.batch_size=1024"]),
+    "b1024-loc01-nbr01": ("il1", ["train.bc.batch_size=1024"]),
+    "b1024-step1": ("il1", ["train.bc.batch_size=1024"]),
+    "b1024-step01": ("il1", ["train.bc.batch_size=1024"]),
     "drl1-u03": ("drl1", ["train.frames_per_unit=6451200"]),
     "il1_drl1-u03": ("il1_drl1", ["train.frames_per_unit=6451200"]),
     "il1_drl1-u06": ("il1_drl1", ["train.frames_per_unit=12902400"]),
@@ -75,28 +87,65 @@ rather than in ``pipeline/nav/algorithms/bc.py`` (that file is code every commit
 depends on); measured on two splits, it did not earn a place there (``bc_sweep.md``)"""
 
 
-LOCALISE = {"b1024-loc1": 1.0, "b1024-loc01": 0.1, "il2-b1024-loc1": 1.0, "il2-b1024-loc01": 0.1}
-"""variants trained with :func:`localising_bc`: BC's loss plus this weight times a localisation
-loss on the siamese embedding of the views the agent stands in (a candidate tried here, as
-``even_scene_round``)"""
+AUXILIARY = {
+    "b1024-loc1": ("place", 1.0), "b1024-loc01": ("place", 0.1),
+    "il2-b1024-loc1": ("place", 1.0), "il2-b1024-loc01": ("place", 0.1),
+    "b1024-locall1": ("place-every", 1.0), "b1024-locall01": ("place-every", 0.1),
+    "il2-b1024-locall1": ("place-every", 1.0),
+    "b1024-nbr01": ("neighbour", 0.1), "b1024-nbr1": ("neighbour", 1.0),
+    "il2-b1024-nbr1": ("neighbour", 1.0), "il2-b1024-nbr01": ("neighbour", 0.1),
+    "b1024-loc01-nbr01": ("place+neighbour", 0.1),
+    "b1024-step1": ("neighbour-step", 1.0), "b1024-step01": ("neighbour-step", 0.1),
+}
+"""variants trained with :func:`auxiliary_bc`: name -> (the auxiliary loss, its weight beside BC's
+loss). Candidates tried here, as ``even_scene_round``:
+
+- ``place`` (the ``-loc`` variants): a per-scene linear read-out of the siamese embedding of the
+  views the agent stands in, regressed on their place, the *training* targets' states only;
+- ``place-every`` (``-locall``): the same at every state, the evaluation targets' states included
+  (their pose, never as goals: more than the study gives its agent; a test of the mechanism);
+- ``neighbour`` (``-nbr``): no pose at all; the embedding of a view the agent stands in is pulled
+  toward the embedding of the view one move away (a random unblocked action: a step or a turn)
+  and away from the other such pairs of the minibatch (InfoNCE): what an agent that moves sees;
+- ``neighbour-step`` (``-step``): the same with the move drawn from forward and backward only, so
+  that the pairs keep their heading (a turn's pair asks the embedding to forget it, which the
+  policy needs); a state with both blocked is left out;
+- ``place+neighbour``: the sum of the two, each at the weight."""
+
+NEIGHBOUR_TEMPERATURE = 0.1
+"""the InfoNCE temperature of the ``neighbour`` loss (cosine similarities / this)"""
 
 
-def localising_bc(weight: float) -> None:
-    """Give BC an auxiliary localisation loss (patches :class:`~pipeline.nav.algorithms.bc.BC`).
+def auxiliary_bc(kind: str, weight: float) -> None:
+    """Give BC an auxiliary loss on the siamese embedding (patches :class:`~pipeline.nav.algorithms.bc.BC`).
 
     The siamese layer embeds a target view g as ``relu(sum_k W_k f_g + b)``, which is exactly its
     embedding of the history "standing at g" (the current form's history, g four times). Each
-    minibatch's current states (the newest frame of every history) that are *training* targets are
-    embedded that way, and a per-scene linear layer reads from the embedding the state's place:
-    its location, centred and divided by the scene's spread, and its heading as (cos, sin); the
-    loss is the mean squared error of those 4 numbers, times ``weight``, added to BC's. The
-    evaluation targets' views get no label (they are masked out, though the BC samples show them
-    as observations), so nothing is learnt of their places but what carries over from the views
-    around them. The idea: an unseen target 1 step from a training target looks unlike it (a
-    turn is a new picture), so the policy walks to the look-alike instead; if the target's
-    embedding carries where the view was taken, the target is nearer its place's training targets
-    in what the fusion layer reads. The localisation heads train with BC's optimiser; they are
-    not saved with the model (the policy never reads them)."""
+    minibatch's current states (the newest frame of every history) are embedded that way and the
+    loss of ``kind`` (:data:`AUXILIARY`) on them, times ``weight``, is added to BC's:
+
+    - ``place`` / ``place-every``: a per-scene linear layer reads from the embedding the state's
+      place (its location, centred and divided by the scene's spread, and its heading as
+      (cos, sin)); the loss is the mean squared error of those 4 numbers. ``place`` labels only the
+      training targets' states (the evaluation targets' views are BC observations, but get no
+      label, so nothing is learnt of their places but what carries over from the views around
+      them); ``place-every`` labels every state, as a simulator that reports where the agent
+      stands would.
+    - ``neighbour``: for each state, one move (a random unblocked action, from a generator of its
+      own) gives a neighbour; with both embeddings normalised, the state's similarity to its own
+      neighbour is scored against its similarity to the other states' neighbours (cross-entropy
+      over the minibatch's pairs, temperature :data:`NEIGHBOUR_TEMPERATURE`). A turn's view is a
+      new picture of the same place, so views of one place are pulled together without telling the
+      network where any place is.
+    - ``neighbour-step``: the same with the move drawn from forward and backward only (a state with
+      both blocked is left out), so that a pair keeps its heading; ``place+neighbour``: the sum of
+      ``place`` and ``neighbour``.
+
+    The idea: an unseen target 1 step from a training target looks unlike it, so the policy walks
+    to the look-alike instead; if the target's embedding carries where the view was taken, the
+    target is nearer its place's training targets in what the fusion layer reads. The read-out
+    heads train with BC's optimiser; they are not saved with the model (the policy never reads
+    them)."""
     import torch
     from torch import nn
 
@@ -106,28 +155,58 @@ def localising_bc(weight: float) -> None:
     from pipeline.nav.optim import make_optimizer, optimizer_step
     from pipeline.scenes.contract import read_scene
 
+    known = {"place", "place-every", "neighbour", "neighbour-step", "place+neighbour"}
+    if kind not in known:
+        raise ValueError(f"auxiliary loss {kind!r}: expected one of {', '.join(sorted(known))}")
+    kinds = kind.split("+")
     base_init = bcmod.BC.__init__
 
     def __init__(self, model, scenes, data, cfg, rng) -> None:
         base_init(self, model, scenes, data, cfg, rng)
-        places, labelled = [], []
-        for nav in scenes.scenes:
-            sc = read_scene(scene_file(nav.name, ROOT), load_observation=False, check_distances=False)
-            loc = sc.location.astype(np.float64)
-            loc = (loc - loc.mean(0)) / max(float(loc.std()), 1e-6)
-            theta = np.deg2rad(sc.rotation.astype(np.float64))
-            places.append(np.column_stack([loc, np.cos(theta), np.sin(theta)]))
-            mask = np.zeros(sc.num_states, bool)
-            mask[nav.train_targets] = True
-            labelled.append(mask)
-        self.place = torch.from_numpy(np.concatenate(places)).float()
-        self.labelled = torch.from_numpy(np.concatenate(labelled))
-        with torch.random.fork_rng(devices=[]):  # BC's own generator draws nothing for the new heads
-            torch.manual_seed(20261225)
-            self.loc_heads = nn.ModuleList(uniform_linear(model.hidden, 4) for _ in scenes.names)
-        self.loc_params = [*model.parameters(), *self.loc_heads.parameters()]
-        self.opt = make_optimizer(self.loc_params, cfg.optimizer, cfg.rmsprop, 1e-8, "train.bc")
+        self.aux_heads = nn.ModuleList()
+        if any(k.startswith("place") for k in kinds):
+            places, labelled = [], []
+            for nav in scenes.scenes:
+                sc = read_scene(scene_file(nav.name, ROOT), load_observation=False, check_distances=False)
+                loc = sc.location.astype(np.float64)
+                loc = (loc - loc.mean(0)) / max(float(loc.std()), 1e-6)
+                theta = np.deg2rad(sc.rotation.astype(np.float64))
+                places.append(np.column_stack([loc, np.cos(theta), np.sin(theta)]))
+                mask = np.zeros(sc.num_states, bool)
+                mask[nav.train_targets] = True
+                labelled.append(mask | (kind == "place-every"))
+            self.place = torch.from_numpy(np.concatenate(places)).float()
+            self.labelled = torch.from_numpy(np.concatenate(labelled))
+            with torch.random.fork_rng(devices=[]):  # BC's own generator draws nothing for the new heads
+                torch.manual_seed(20261225)
+                self.aux_heads = nn.ModuleList(uniform_linear(model.hidden, 4) for _ in scenes.names)
+        self.move_rng = torch.Generator().manual_seed(20261225)
+        self.aux_params = [*model.parameters(), *self.aux_heads.parameters()]
+        self.opt = make_optimizer(self.aux_params, cfg.optimizer, cfg.rmsprop, 1e-8, "train.bc")
         self.aux_log = []
+
+    def embed(self, m, states):
+        w = m.siamese.weight.view(m.hidden, -1, m.feature_dim).sum(1)
+        return torch.relu(self.scenes.features.index_select(0, states) @ w.t() + m.siamese.bias)
+
+    def aux_loss(self, m, scene: int, here) -> torch.Tensor:
+        return sum(one_loss(self, m, scene, here, k) for k in kinds)
+
+    def one_loss(self, m, scene: int, here, kind: str) -> torch.Tensor:
+        if kind.startswith("neighbour"):
+            free = ~self.scenes.blocked[here]  # (B, 4); a turn is never blocked
+            if kind == "neighbour-step":
+                free[:, 1:3] = False  # forward (0) and backward (3) only
+                here, free = here[free.any(1)], free[free.any(1)]
+            pick = torch.multinomial(free.float(), 1, generator=self.move_rng).squeeze(1)
+            there = self.scenes.succ[here, pick]
+            a = nn.functional.normalize(embed(self, m, here).float(), dim=1)
+            b = nn.functional.normalize(embed(self, m, there).float(), dim=1)
+            logits = a @ b.t() / NEIGHBOUR_TEMPERATURE
+            return nn.functional.cross_entropy(logits, torch.arange(len(here)))
+        here = here[self.labelled[here]]
+        pred = self.aux_heads[scene](embed(self, m, here))
+        return nn.functional.mse_loss(pred.float(), self.place[here])
 
     def update(self, lr: float) -> dict:
         if self.pos >= len(self.plan):
@@ -137,25 +216,20 @@ def localising_bc(weight: float) -> None:
         idx = torch.from_numpy(self.perms[scene][start:stop])
         hist, tgt, opt = self.hist[scene][idx], self.target[scene][idx], self.optimal[scene][idx]
         m = self.model
-        here = torch.unique(hist[:, -1])
-        here = here[self.labelled[here]]
         with m.precision():
             logits, _ = m.heads[scene](m.trunk_sparse(self.scenes.features, hist, tgt))
-            w = m.siamese.weight.view(m.hidden, -1, m.feature_dim).sum(1)
-            g = torch.relu(self.scenes.features.index_select(0, here) @ w.t() + m.siamese.bias)
-            pred = self.loc_heads[scene](g)
+            aux = aux_loss(self, m, scene, torch.unique(hist[:, -1]))
         logits = logits.float()
         bc_loss = bcmod.optimal_set_loss(logits, opt)
-        aux = torch.nn.functional.mse_loss(pred.float(), self.place[here])
         loss = bc_loss + weight * aux
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if self.cfg.grad_clip_norm > 0:
-            torch.nn.utils.clip_grad_norm_(self.loc_params, self.cfg.grad_clip_norm)
+            torch.nn.utils.clip_grad_norm_(self.aux_params, self.cfg.grad_clip_norm)
         optimizer_step(self.opt, lr)
         self.aux_log.append(float(aux.detach()))
         if len(self.aux_log) == 250:
-            print(f"localisation loss, mean of 250 updates: {np.mean(self.aux_log):.4f}", file=sys.stderr, flush=True)
+            print(f"{kind} loss, mean of 250 updates: {np.mean(self.aux_log):.4f}", file=sys.stderr, flush=True)
             self.aux_log = []
         acc = float(opt.gather(1, logits.argmax(1, keepdim=True)).float().mean())
         return {"frames": stop - start, "loss": float(bc_loss.detach()), "accuracy": acc, "lr": lr, "epoch": self.epoch}
@@ -219,8 +293,8 @@ def run_variant(name: str, seed: int, out: Path) -> None:
     here = str(Path(__file__).resolve())
     if name in EVEN_SCENES:
         runner = [here, "--stage-even-scenes"]
-    elif name in LOCALISE:
-        runner = [here, "--stage-localise", str(LOCALISE[name])]
+    elif name in AUXILIARY:
+        runner = [here, "--stage-auxiliary", *map(str, AUXILIARY[name])]
     else:
         runner = None  # the coverage stage as it is
     run_stage(out / name, schedule, overrides, seed, runner)
@@ -259,8 +333,8 @@ def table(out: Path, names: list[str]) -> str:
             continue
         row = summary_row(out / name)
         overrides = (" ".join(VARIANTS[name][1]) or "(default)") + (", every scene the same steps" if name in EVEN_SCENES else "")
-        if name in LOCALISE:
-            overrides += f", localisation loss x {LOCALISE[name]}"
+        if name in AUXILIARY:
+            overrides += ", {} loss x {}".format(*AUXILIARY[name])
         rows.append({"variant": name, "schedule": row.pop("schedule"), "overrides": overrides, **row})
     return pd.DataFrame(rows).to_markdown(index=False)
 
@@ -289,11 +363,11 @@ def main(argv: list[str] | None = None) -> int:
 
         BC._new_epoch = even_scene_round
         return coverage.main(argv[1:])
-    if argv[:1] == ["--stage-localise"]:  # the coverage stage, with localising_bc's loss added to BC's
+    if argv[:1] == ["--stage-auxiliary"]:  # the coverage stage, with auxiliary_bc's loss added to BC's
         import pipeline.stages.coverage as coverage
 
-        localising_bc(float(argv[1]))
-        return coverage.main(argv[2:])
+        auxiliary_bc(argv[1], float(argv[2]))
+        return coverage.main(argv[3:])
     args, names = sweep_args(__doc__, VARIANTS, argv)
     if not args.table:
         for name in names:
