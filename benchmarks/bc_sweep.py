@@ -72,6 +72,7 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
     "b1024-nbr1": ("il1", ["train.bc.batch_size=1024"]),
     "il2-b1024-nbr1": ("il2", ["train.bc.batch_size=1024"]),
     "il2-b1024-nbr01": ("il2", ["train.bc.batch_size=1024"]),
+    "il2-b1024-even-nbr01": ("il2", ["train.bc.batch_size=1024"]),
     "b1024-loc01-nbr01": ("il1", ["train.bc.batch_size=1024"]),
     "b1024-step1": ("il1", ["train.bc.batch_size=1024"]),
     "b1024-step01": ("il1", ["train.bc.batch_size=1024"]),
@@ -81,7 +82,7 @@ VARIANTS: dict[str, tuple[str, list[str]]] = {
 }
 """name -> (schedule, overrides of the composed config)"""
 
-EVEN_SCENES = {"b1024-even", "il2-b1024-even"}
+EVEN_SCENES = {"b1024-even", "il2-b1024-even", "il2-b1024-even-nbr01"}
 """variants trained with :func:`even_scene_round` in place of BC's epoch plan: a candidate tried here
 rather than in ``pipeline/nav/algorithms/bc.py`` (that file is code every committed training stage
 depends on); measured on two splits, it did not earn a place there (``bc_sweep.md``)"""
@@ -94,6 +95,7 @@ AUXILIARY = {
     "il2-b1024-locall1": ("place-every", 1.0),
     "b1024-nbr01": ("neighbour", 0.1), "b1024-nbr1": ("neighbour", 1.0),
     "il2-b1024-nbr1": ("neighbour", 1.0), "il2-b1024-nbr01": ("neighbour", 0.1),
+    "il2-b1024-even-nbr01": ("neighbour", 0.1),
     "b1024-loc01-nbr01": ("place+neighbour", 0.1),
     "b1024-step1": ("neighbour-step", 1.0), "b1024-step01": ("neighbour-step", 0.1),
 }
@@ -291,10 +293,10 @@ def run_stage(dest: Path, schedule: str, overrides: list[str], seed: int, runner
 def run_variant(name: str, seed: int, out: Path) -> None:
     schedule, overrides = VARIANTS[name]
     here = str(Path(__file__).resolve())
-    if name in EVEN_SCENES:
+    if name in AUXILIARY:
+        runner = [here, "--stage-auxiliary", *map(str, AUXILIARY[name]), str(name in EVEN_SCENES)]
+    elif name in EVEN_SCENES:
         runner = [here, "--stage-even-scenes"]
-    elif name in AUXILIARY:
-        runner = [here, "--stage-auxiliary", *map(str, AUXILIARY[name])]
     else:
         runner = None  # the coverage stage as it is
     run_stage(out / name, schedule, overrides, seed, runner)
@@ -367,7 +369,11 @@ def main(argv: list[str] | None = None) -> int:
         import pipeline.stages.coverage as coverage
 
         auxiliary_bc(argv[1], float(argv[2]))
-        return coverage.main(argv[3:])
+        if argv[3] == "True":  # and even_scene_round as BC's plan
+            from pipeline.nav.algorithms.bc import BC
+
+            BC._new_epoch = even_scene_round
+        return coverage.main(argv[4:])
     args, names = sweep_args(__doc__, VARIANTS, argv)
     if not args.table:
         for name in names:
