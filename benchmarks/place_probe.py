@@ -32,6 +32,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.attractor_probe import PolicyField  # noqa: E402
 from benchmarks.temper_probe import Run  # noqa: E402
 
 RIDGE = 1e-2
@@ -43,25 +44,17 @@ def target_rows(run: Run):
     median, fusion match and its moves."""
     import numpy as np
     import pandas as pd
-    import torch
 
     from pipeline.scenes.graph import distances_to
 
     model = run.model(1.0)
-    h = model.hidden
-    with torch.no_grad():
-        wsum = model.siamese.weight.view(h, -1, model.feature_dim).sum(1)
-        w_target = model.fusion.weight[:, h:]
-        bias = model.siamese.bias
     episodes = pd.read_csv(run.dir / "episodes.csv")
     episodes["ratio"] = episodes["steps"] / episodes["shortest"]
     rows = []
     for name in run.names:
         scene, split = run.scenes[name], run.splits[name]
-        with torch.no_grad():
-            emb = torch.relu(torch.from_numpy(scene.features(0).astype(np.float32)) @ wsum.t() + bias)
-            half = emb @ w_target.t()
-        emb, half = emb.double().numpy(), half.double().numpy()
+        field = PolicyField(model, run.names.index(name), scene.features(0).astype(np.float32))
+        emb, half = field.embedding.astype(np.float64), field.target.double().numpy()
         theta = np.deg2rad(scene.rotation.astype(np.float64))
         place = np.column_stack([scene.location.astype(np.float64), np.cos(theta), np.sin(theta)])
         train = np.asarray(split.train_targets, np.int64)
